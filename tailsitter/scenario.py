@@ -59,7 +59,12 @@ The schema, table by table (every key optional unless marked required)::
     rate_m_s = 0.4, height_m = 32.0, ramp_s = 4.0
 
     [controller.trajectory]        # Eq. 42's gains and the 6-DOF policy's additions
-    kp_per_s2 = 1.44, kd_per_s = 2.4, pitch_gain_per_s = 10.0 (point-mass model only)
+    generator = "point_mass"       # or "strip_model": the plant's own loads (aero = "full")
+    kp_per_s2 = 1.44, kd_per_s = 2.4, pitch_gain_per_s = 10.0 (point-mass plant only)
+    closing_speed_limit_m_s, hover_kp_per_s2, hover_kd_per_s, pitch_rate_limit_rad_s
+    attitude_integral_per_s = [0.5, 0.5, 0.5]   # per axis, times k1, per second
+    [controller.transitions]       # the strip model's flight regimes (TransitionManeuvers)
+    wing_speed_m_s = 9.0, alpha_limit_rad = 0.157, rejoin_s = 120.0, ...
 
     [record]
     rate_hz = 100.0                # default: every control tick
@@ -80,6 +85,7 @@ from tailsitter import quaternion as quat
 from tailsitter import resources, schema
 from tailsitter.aero.sections import available_reynolds
 from tailsitter.control.hover import AltitudeGains
+from tailsitter.control.trajectory_policy import TransitionManeuvers
 from tailsitter.errors import FieldError, InputError
 from tailsitter.params import VehicleParams, load_vehicle, with_overrides
 from tailsitter.paths import LongitudinalPath, path_from_tables
@@ -153,25 +159,38 @@ class PositionDesign:
 
 
 DEFAULT_ALTITUDE = AltitudeGains(kp_per_s2=2.25, ki_per_s3=0.5, kd_per_s=2.7)
+DEFAULT_TRANSITIONS = TransitionManeuvers()
 
 
 @dataclasses.dataclass(frozen=True)
 class TrajectoryDesign:
     """The trajectory generator (Eqs. 42-46) and what the 6-DOF policy adds around it.
 
-    ``kp``, ``kd``: Eq. 42's error dynamics; ``feedback_limit_m_s2``: the clip on them (none by
-    default); ``pitch_gain_per_s``: Eq. 31's ``a`` of the point-mass model; the lateral
-    (cross-track) hold and the attitude loop's integral gain, as a fraction of k1 per second.
+    ``generator``: ``"point_mass"``, the paper's (Eqs. 43-46 on the point mass's CL, CD), or
+    ``"strip_model"``, Eqs. 43-46 inverted on the plant's own full-envelope loads with the
+    flight regimes of ``[controller.transitions]`` (needs ``simulation.aero = "full"``).
+    ``kp``, ``kd``: Eq. 42's error dynamics (wing-borne, for the strip model);
+    ``feedback_limit_m_s2`` and ``closing_speed_limit_m_s``: the clips on them (none by
+    default); ``hover_kp_per_s2``, ``hover_kd_per_s``: the strip model's nose-up gains
+    (default: kp, kd); ``pitch_rate_limit_rad_s``: the pitch command's slew outside the
+    manoeuvres; ``pitch_gain_per_s``: Eq. 31's ``a`` of the point-mass plant; the lateral
+    (cross-track) hold; the attitude loop's integral gain per axis (roll, pitch, yaw), as a
+    fraction of k1 per second.
     """
 
+    generator: Literal["point_mass", "strip_model"] = "point_mass"
     kp_per_s2: float = schema.spec(1.44, gt=0.0)
     kd_per_s: float = schema.spec(2.4, gt=0.0)
     feedback_limit_m_s2: float | None = schema.spec(None, gt=0.0)
+    closing_speed_limit_m_s: float | None = schema.spec(None, gt=0.0)
+    hover_kp_per_s2: float | None = schema.spec(None, gt=0.0)
+    hover_kd_per_s: float | None = schema.spec(None, gt=0.0)
+    pitch_rate_limit_rad_s: float | None = schema.spec(None, gt=0.0)
     pitch_gain_per_s: float = schema.spec(10.0, gt=0.0, le=1000.0)
     lateral_natural_frequency_rad_s: float = schema.spec(0.8, gt=0.0, le=5.0)
     lateral_damping_ratio: float = schema.spec(0.9, gt=0.0, le=5.0)
     bank_limit_deg: float = schema.spec(20.0, gt=0.0, lt=90.0)
-    attitude_integral_per_s: float = schema.spec(0.5, ge=0.0, le=20.0)
+    attitude_integral_per_s: tuple[float, float, float] = schema.spec((0.5, 0.5, 0.5), ge=0.0, le=20.0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -183,6 +202,7 @@ class ControllerSpec:
     position: PositionDesign = PositionDesign()
     altitude: AltitudeGains = DEFAULT_ALTITUDE
     trajectory: TrajectoryDesign = TrajectoryDesign()
+    transitions: TransitionManeuvers = DEFAULT_TRANSITIONS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -231,6 +251,13 @@ class Scenario:
             )
         if self.simulation.plant == "longitudinal" and self.controller.kind != "trajectory":
             raise FieldError("controller.kind", "the longitudinal model flies the trajectory generator only")
+        strip = self.controller.kind == "trajectory" and self.controller.trajectory.generator == "strip_model"
+        if strip and (self.simulation.plant != "mujoco" or self.simulation.aero != "full"):
+            raise FieldError(
+                "controller.trajectory.generator",
+                '"strip_model" inverts the full-envelope loads; needs simulation.aero = "full" '
+                'and plant = "mujoco"',
+            )
         needs_path = self.controller.kind == "trajectory" or self.simulation.plant == "longitudinal"
         if needs_path and not self.reference.segments:
             raise FieldError("reference.segments", "a trajectory needs at least one path segment")

@@ -9,8 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tailsitter import InputError
+from tailsitter import InputError, VehicleParams
 from tailsitter import quaternion as quat
+from tailsitter.aero.sections import section_curves
+from tailsitter.control.registry import build_policy
+from tailsitter.control.trajectory_policy import TrajectoryController, figure7_controller
 from tailsitter.scenario import builtin_scenarios, load_scenario
 
 FIG4 = next(p for p in builtin_scenarios() if p.stem == "fig4_hover")
@@ -161,4 +164,28 @@ def test_bad_path_segment_is_named(tmp_path: Path) -> None:
         load_scenario(path)
     path = _edited(tmp_path, "rate_m_s = 0.4", "rate_m_s = -0.4", source)
     with pytest.raises(InputError, match=r"reference\.segments\[1\]\.rate_m_s: expected a number > 0"):
+        load_scenario(path)
+
+
+def test_6dof_scenario_builds_the_tested_figure7_policy(pogo: VehicleParams) -> None:
+    """The scenario file flies the policy test_transition_6dof.py verifies, gain for gain."""
+    scenario = load_scenario("fig7_transition_6dof")
+    built = build_policy(scenario, pogo)
+    assert isinstance(built, TrajectoryController)
+    tested = figure7_controller(pogo, section_curves("naca0012"))
+    assert built.aero is not None
+    for name in ("gains", "hover_gains", "lateral", "transitions", "pitch_rate_limit_rad_s", "rate_hz"):
+        assert getattr(built, name) == getattr(tested, name), name
+    assert built.attitude.gains == tested.attitude.gains
+    assert built.attitude.ki == pytest.approx(tested.attitude.ki, rel=1e-12)
+    assert built.path.segments == tested.path.segments
+
+
+def test_strip_model_generator_needs_the_full_aerodynamics(tmp_path: Path) -> None:
+    source = next(p for p in builtin_scenarios() if p.stem == "fig7_transition_6dof")
+    path = _edited(tmp_path, 'aero = "full"', 'aero = "hover"', source)
+    with pytest.raises(InputError, match=r"controller\.trajectory\.generator: .*aero = \"full\""):
+        load_scenario(path)
+    path = _edited(tmp_path, "rejoin_s = 120.0", "rejoin_s = -1.0", source)
+    with pytest.raises(InputError, match=r"controller\.transitions\.rejoin_s: expected a number > 0"):
         load_scenario(path)

@@ -274,3 +274,40 @@ def segment_wrench(
         if forces_out is not None:
             forces_out.extend((f_x, f_y, f_z))
     return fx, fy, fz, mx, my, mz
+
+
+def control_moments(
+    model: SegmentModel,
+    velocity: Sequence[float],
+    wind: Sequence[float],
+    thrust_n: float,
+    deflections: Sequence[float],
+    step_rad: float = 0.01,
+) -> tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]:
+    """The aerodynamic moment at ``deflections``, each control's moment slope, the elevator's force.
+
+    Returns ``((Mx, My, Mz), (dMx/d da, dMy/d de, dMz/d dr), dF/d de)``: the moment (N m) of
+    :func:`segment_wrench` at zero body rates with the surfaces at ``deflections`` (left
+    elevon, right elevon, rudder, rad), and the slopes (N m/rad) of the aileron about x, the
+    elevator about y and the rudder about z, and the body force per radian of elevator
+    (N/rad: the paper's elevator is as much a force as a moment, Eq. 13), with
+    ``delta_e = (r + l) / 2`` and
+    ``delta_a = (r - l) / 2`` (:func:`tailsitter.aero.hover.elevons_from_aileron_elevator`).
+    Every strip's load is affine in its surface's deflection (the flap increments above are
+    linear in it at any alpha), so one step per control gives the slope exactly. At zero
+    airspeed the aileron's and elevator's slopes are the hover model's
+    (:func:`tailsitter.control.attitude.control_effectiveness`; the rudder's is 4% smaller, the
+    rudder counted where it is rather than over Eq. 16's full jet height); in the 10 m/s
+    cruise of the Fig. 7 path the freestream over the outer elevons makes them 5-8 times larger.
+    """
+    left, right, rudder = deflections
+    zero = (0.0, 0.0, 0.0)
+    h = step_rad
+    base = segment_wrench(model, velocity, zero, wind, thrust_n, (left, right, rudder))
+    aileron = segment_wrench(model, velocity, zero, wind, thrust_n, (left - h, right + h, rudder))[3]
+    elevator = segment_wrench(model, velocity, zero, wind, thrust_n, (left + h, right + h, rudder))
+    rudder_m = segment_wrench(model, velocity, zero, wind, thrust_n, (left, right, rudder + h))[5]
+    mx, my, mz = base[3], base[4], base[5]
+    slopes = ((aileron - mx) / h, (elevator[4] - my) / h, (rudder_m - mz) / h)
+    force = ((elevator[0] - base[0]) / h, (elevator[1] - base[1]) / h, (elevator[2] - base[2]) / h)
+    return (mx, my, mz), slopes, force

@@ -49,7 +49,7 @@ def control_effectiveness(params: VehicleParams, thrust_n: float) -> tuple[float
     """Moment per radian (N m/rad) of da about x, de about y and dr about z at ``thrust_n``.
 
     From the hover model, which is linear in each deflection; at the Pogo's hover thrust:
-    about (-0.97, -2.8, +3.2) N m/rad.
+    about (-0.91, -1.49, +2.73) N m/rad.
     """
     prop = params.propeller
     omega = prop.max_speed_rad_s * math.sqrt(max(thrust_n, 0.0) / params.max_thrust_n)
@@ -207,20 +207,43 @@ class AttitudeController:
             return self.max_gain_scale
         return max(self._reference_thrust / thrust_n, 1.0 / self.max_gain_scale)
 
-    def __call__(self, state: VehicleState, desired: ArrayLike) -> AttitudeOutput:
+    def __call__(
+        self,
+        state: VehicleState,
+        desired: ArrayLike,
+        *,
+        channel_scales: tuple[float, float, float] | None = None,
+        feedforward_rad: tuple[float, float, float] | None = None,
+        desired_rates_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        integrate: bool = True,
+    ) -> AttitudeOutput:
+        """Eqs. 26-27 for ``desired``; optionally with per-channel gain scales and feed-forward.
+
+        ``channel_scales`` (aileron, elevator, rudder) replace the thrust schedule: each
+        channel's k1, k2 and ki are multiplied by its own factor (the caller's gain schedule,
+        e.g. the design effectiveness over the current one). ``feedforward_rad`` replaces the
+        built-in trim (the propeller trim on the aileron, nothing on the others): deflections
+        the caller knows the vehicle needs, added before the integral and the limits.
+        ``desired_rates_rad_s`` (p, q, r of the desired attitude's motion, body axes) turns
+        Eq. 27's rate damping into rate tracking, ``-k2 (omega - omega_d)``: a command that moves
+        at a steady rate is then followed without the lag ``2 zeta / w`` times that rate.
+        ``integrate=False`` holds the integral where it is (still applied) for this call.
+        """
         error = error_quaternion(state.attitude, desired)
         scale = self.gain_scale(state.thrust_n)
-        rates = state.body_rates_rad_s.tolist()
+        scales = (scale, scale, scale) if channel_scales is None else channel_scales
+        rates = [w - wd for w, wd in zip(state.body_rates_rad_s.tolist(), desired_rates_rad_s, strict=True)]
         errors = error[:3].tolist()
         limits = (self._aileron_limit, self._aileron_limit, self._rudder_limit)
-        trims = (self._aileron_trim, 0.0, 0.0)
+        trims = (self._aileron_trim, 0.0, 0.0) if feedforward_rad is None else feedforward_rad
         out = []
         for i in range(3):
-            raw = trims[i] + scale * (self.gains.k1[i] * errors[i] - self.gains.k2[i] * rates[i])
-            push = self.ki[i] * errors[i]
+            k = scales[i]
+            raw = trims[i] + k * (self.gains.k1[i] * errors[i] - self.gains.k2[i] * rates[i])
+            push = k * self.ki[i] * errors[i]
             total = raw + self._integral[i]
             saturated = (total >= limits[i] and push > 0.0) or (total <= -limits[i] and push < 0.0)
-            if push != 0.0 and not saturated:
+            if integrate and push != 0.0 and not saturated:
                 cap = self.integral_limit_rad
                 self._integral[i] = min(max(self._integral[i] + push * self._dt, -cap), cap)
             out.append(_clip(raw + self._integral[i], limits[i]))

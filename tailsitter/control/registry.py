@@ -12,10 +12,12 @@ from collections.abc import Callable
 
 from tailsitter import quaternion as quat
 from tailsitter.aero.sections import section_curves
+from tailsitter.aero.segments import SegmentModel
 from tailsitter.control.attitude import AttitudeGains, AttitudeHold
 from tailsitter.control.hover import HoverController, PositionGains
 from tailsitter.control.policy import Policy
-from tailsitter.control.trajectory import LateralGains, PointMass, TrajectoryController, TrajectoryGains
+from tailsitter.control.trajectory import PointMass, TrajectoryGains
+from tailsitter.control.trajectory_policy import LateralGains, TrajectoryController
 from tailsitter.params import VehicleParams
 from tailsitter.scenario import AttitudeDesign, Scenario
 
@@ -61,9 +63,14 @@ def _attitude_hold(scenario: Scenario, params: VehicleParams) -> Policy:
 
 
 def trajectory_gains(scenario: Scenario) -> TrajectoryGains:
+    """Eq. 42's gains of the scenario (wing-borne ones, for the strip-model generator)."""
     t = scenario.controller.trajectory
-    limit = math.inf if t.feedback_limit_m_s2 is None else t.feedback_limit_m_s2
-    return TrajectoryGains(t.kp_per_s2, t.kd_per_s, limit)
+    return TrajectoryGains(
+        t.kp_per_s2,
+        t.kd_per_s,
+        math.inf if t.feedback_limit_m_s2 is None else t.feedback_limit_m_s2,
+        math.inf if t.closing_speed_limit_m_s is None else t.closing_speed_limit_m_s,
+    )
 
 
 def _trajectory(scenario: Scenario, params: VehicleParams) -> Policy:
@@ -77,16 +84,29 @@ def _trajectory(scenario: Scenario, params: VehicleParams) -> Policy:
         t.lateral_damping_ratio,
         math.radians(t.bank_limit_deg),
     )
+    gains = trajectory_gains(scenario)
+    strip = t.generator == "strip_model"
+    hover_gains = None
+    if strip and (t.hover_kp_per_s2 is not None or t.hover_kd_per_s is not None):
+        hover_gains = TrajectoryGains(
+            gains.kp_per_s2 if t.hover_kp_per_s2 is None else t.hover_kp_per_s2,
+            gains.kd_per_s if t.hover_kd_per_s is None else t.hover_kd_per_s,
+        )
+    ki = tuple(fraction * k for fraction, k in zip(t.attitude_integral_per_s, attitude.k1, strict=True))
     return TrajectoryController(
         params,
         scenario.reference.path(),
         PointMass.from_vehicle(params, section),
-        trajectory_gains(scenario),
+        gains,
         attitude,
         lateral,
         heading_rad=math.radians(scenario.reference.path_heading_deg),
         rate_hz=c.rate_hz,
-        attitude_ki=tuple(t.attitude_integral_per_s * k for k in attitude.k1),  # type: ignore[arg-type]
+        attitude_ki=(ki[0], ki[1], ki[2]),
+        aero=SegmentModel.from_vehicle(params, section) if strip else None,
+        hover_gains=hover_gains,
+        transitions=c.transitions,
+        pitch_rate_limit_rad_s=math.inf if t.pitch_rate_limit_rad_s is None else t.pitch_rate_limit_rad_s,
     )
 
 

@@ -39,14 +39,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable
 
 from tailsitter import quaternion as quat
 from tailsitter.aero.sections import SectionCurves
-from tailsitter.control.attitude import AttitudeController, AttitudeGains, mix_elevons
+from tailsitter.aero.segments import SegmentModel, segment_wrench
 from tailsitter.params import VehicleParams
-from tailsitter.paths import LongitudinalPath, PathSample
-from tailsitter.state import Command, VehicleState
+from tailsitter.paths import PathSample
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,12 +88,16 @@ class TrajectoryGains:
     ``feedback_limit_m_s2`` (an addition, infinite by default: the paper's law) clips each
     axis's feedback acceleration ``kd e' + kp e``: a vehicle that cannot brake harder than its
     drag (a wing at L/D ~ 30 brakes at g/30) must not be asked to, or Eq. 46 turns the thrust
-    backwards.
+    backwards. ``closing_speed_limit_m_s`` (also an addition, infinite by default) writes the
+    feedback as ``kd (e' + (kp / kd) e)`` and clips the second term, the speed at which a
+    position error is closed: a large error is then made up at that speed, not by a large
+    acceleration (a saturated PD, the same law for small errors).
     """
 
     kp_per_s2: float
     kd_per_s: float
     feedback_limit_m_s2: float = math.inf
+    closing_speed_limit_m_s: float = math.inf
 
     def __post_init__(self) -> None:
         # Eq. 42 is stable for kp > 0, kd > 0 (Routh-Hurwitz for a second-order system).
@@ -102,6 +105,8 @@ class TrajectoryGains:
             raise ValueError(f"kp and kd must be positive, got {self.kp_per_s2}, {self.kd_per_s}")
         if not self.feedback_limit_m_s2 > 0.0:
             raise ValueError(f"the feedback limit must be positive, got {self.feedback_limit_m_s2}")
+        if not self.closing_speed_limit_m_s > 0.0:
+            raise ValueError(f"the closing speed limit must be positive, got {self.closing_speed_limit_m_s}")
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
@@ -197,8 +202,15 @@ def ab_terms(
     xd_dot, zd_dot = reference.velocity_m_s
     xd_ddot, zd_ddot = reference.acceleration_m_s2
     kp, kd, cap = gains.kp_per_s2, gains.kd_per_s, gains.feedback_limit_m_s2
-    fx = kd * (x_dot - xd_dot) + kp * (x - xd)
-    fz = kd * (z_dot - zd_dot) + kp * (z - zd)
+    closing = gains.closing_speed_limit_m_s
+    if closing == math.inf:
+        fx = kd * (x_dot - xd_dot) + kp * (x - xd)
+        fz = kd * (z_dot - zd_dot) + kp * (z - zd)
+    else:
+        # kd (e' + (kp/kd) e) with the position term, the speed at which an error closes, capped.
+        k = kp / kd
+        fx = kd * (x_dot - xd_dot + min(max(k * (x - xd), -closing), closing))
+        fz = kd * (z_dot - zd_dot + min(max(k * (z - zd), -closing), closing))
     if cap != math.inf:
         fx = min(max(fx, -cap), cap)
         fz = min(max(fz, -cap), cap)
@@ -323,130 +335,233 @@ def consistent_command(
     return clamped(command, command.pitch_command_rad)
 
 
-@dataclasses.dataclass(frozen=True)
-class LateralGains:
-    """Cross-track hold: a bank (level flight) or sideways tilt (hover) about the path axis.
+# --- the generator on the plant's own aerodynamics (the 6-DOF flight) ----------------------
+#
+# The point mass above inverts a wing that only makes lift and drag. The MuJoCo plant's wing
+# (tailsitter.aero.segments) also pitches, and its elevons, the paper's Eqs. 13-14, are as
+# much a force as a moment: 13 N of belly-ward force per N m of pitching moment in hover,
+# 7 N per N m in the 10 m/s cruise. Trimming the moment therefore moves the vehicle. The
+# functions below solve Eqs. 43-46 with the strip model's loads at the commanded attitude,
+# the elevons at the deflection that trims the pitching moment there, with their force.
 
-    Either way the lift or thrust, about m g, tilts by phi and accelerates the vehicle across
-    the path at about g phi, so ``k = w^2 / g`` and ``kv = 2 zeta w / g`` (rad per m and per
-    m/s), like Eq. 29's k3 and k4.
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class StripCommand:
+    """Eqs. 43-46 solved with the strip model's trimmed loads (:func:`strip_command`).
+
+    ``pitch_command_rad`` is the self-consistent pitch, ``thrust_n`` Eq. 45's thrust there
+    (N, unclamped), ``elevator_trim_rad`` the deflection that trims the pitching moment at
+    that attitude (within the throw), ``pitching_moment_n_m`` the moment left (N m, nonzero
+    only where the trim saturates); ``consistent`` is False when no root lay within the
+    window and the bounds (the command is then the least inconsistent pitch tried).
     """
 
-    k_rad_per_m: float
-    kv_rad_per_m_s: float
-    limit_rad: float
-
-    @classmethod
-    def pole_placement(
-        cls, gravity_m_s2: float, natural_frequency_rad_s: float, damping_ratio: float, limit_rad: float
-    ) -> LateralGains:
-        w = natural_frequency_rad_s
-        return cls(w * w / gravity_m_s2, 2.0 * damping_ratio * w / gravity_m_s2, limit_rad)
+    thrust_n: float
+    pitch_command_rad: float
+    elevator_trim_rad: float
+    pitching_moment_n_m: float
+    alpha_rad: float
+    a_term: float
+    b_term: float
+    consistent: bool
 
 
-class TrajectoryController:
-    """Policy: a longitudinal path through Eqs. 43-47 into the quaternion attitude loop.
+def plane_loads(
+    aero: SegmentModel,
+    theta_rad: float,
+    x_dot_m_s: float,
+    z_dot_m_s: float,
+    thrust_n: float,
+    delta_e_rad: float,
+) -> tuple[float, float, float]:
+    """Body-axis force (Fx along the nose, Fz toward the belly, N) and pitching moment My (N m)
+    of the strip model on a vehicle pitched ``theta_rad`` in the longitudinal plane, wings
+    level, not rotating, moving at (x', z') (z up) in still air, both elevons at
+    ``delta_e_rad``.
 
-    The path's plane is vertical through the start position, its x axis along ``heading_rad``
-    (azimuth clockwise from north), z up from the start altitude. Each tick: the state in that
-    plane (along-track x, height z, their rates, the pitch theta of the nose above the horizon
-    in the plane), the thrust and pitch command of Eqs. 43-46 (:func:`consistent_command`),
-    the desired attitude of Eq. 47 turned to the heading, a cross-track correction about the
-    path's x axis (:class:`LateralGains`; the paper's generator is longitudinal only), the
-    attitude loop (Eqs. 25-27, optionally with integral action) and the elevon mixer. Throttle
-    is ``sqrt(T / T_max)`` (Eq. 1).
+    In the plane the nose is ``(cos theta, sin theta)`` and the belly ``(sin theta, -cos theta)``,
+    so the body velocity is ``u = x' cos theta + z' sin theta``, ``w = x' sin theta - z' cos theta``.
     """
+    c, s = math.cos(theta_rad), math.sin(theta_rad)
+    u = x_dot_m_s * c + z_dot_m_s * s
+    w = x_dot_m_s * s - z_dot_m_s * c
+    fx, _, fz, _, my, _ = segment_wrench(
+        aero, (u, 0.0, w), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), thrust_n, (delta_e_rad, delta_e_rad, 0.0)
+    )
+    return fx, fz, my
 
-    def __init__(
-        self,
-        params: VehicleParams,
-        path: LongitudinalPath,
-        model: PointMass,
-        gains: TrajectoryGains,
-        attitude: AttitudeGains,
-        lateral: LateralGains,
-        *,
-        heading_rad: float = 0.0,
-        rate_hz: float = 100.0,
-        attitude_ki: tuple[float, float, float] = (0.0, 0.0, 0.0),
-    ):
-        self.path = path
-        self.model = model
-        self.gains = gains
-        self.lateral = lateral
-        self.heading_rad = heading_rad
-        self.attitude = AttitudeController(params, attitude, ki=attitude_ki, dt_s=1.0 / rate_hz)
-        self._rate_hz = rate_hz
-        self._max_thrust = params.max_thrust_n
-        self._limit = params.elevons.deflection_limit_rad
-        self._along = (math.cos(heading_rad), math.sin(heading_rad))
-        self._origin: tuple[float, float, float] | None = None
-        self.reset()
 
-    @property
-    def rate_hz(self) -> float:
-        return self._rate_hz
+STRIP_ROOT_TOLERANCE_N = 1e-6  # residual force at the consistent pitch
+ELEVATOR_STEP_RAD = 0.01  # the elevator step of the moment slope (the loads are affine in it)
+_Carried = tuple[float, float, float]  # thrust (N), elevator trim (rad), moment left (N m)
 
-    def reset(self) -> None:
-        self.attitude.reset()
-        self._origin = None
-        self._pitch_guess = 0.5 * math.pi
-        self._telemetry: dict[str, float] = {}
 
-    def telemetry(self) -> Mapping[str, float]:
-        return self._telemetry
+def trimmed_loads(
+    aero: SegmentModel,
+    theta_rad: float,
+    x_dot_m_s: float,
+    z_dot_m_s: float,
+    thrust_n: float,
+    elevator_limit_rad: float,
+    elevator_force_share: float = 1.0,
+) -> tuple[float, float, float, float]:
+    """:func:`plane_loads` with the elevons at the deflection that zeroes the pitching moment.
 
-    def act(self, time_s: float, state: VehicleState) -> Command:
-        c, s = self._along
-        north, east, down = state.position_ned_m.tolist()
-        if self._origin is None:  # the path starts where the first tick finds the vehicle
-            self._origin = (north, east, down)
-        n0, e0, d0 = self._origin
-        vn, ve, vd = state.velocity_ned_m_s.tolist()
-        x = (north - n0) * c + (east - e0) * s
-        y = -(north - n0) * s + (east - e0) * c  # cross-track, right of the path positive
-        z = d0 - down
-        x_dot, y_dot, z_dot = vn * c + ve * s, -vn * s + ve * c, -vd
-        nose = quat.body_to_ned(state.attitude)[:, 0]
-        pitch = math.atan2(-nose[2], nose[0] * c + nose[1] * s)
-        reference = self.path.sample(time_s)
-        command = consistent_command(
-            self.model, self.gains, (x, z), (x_dot, z_dot), reference, self._pitch_guess
+    Returns ``(Fx, Fz, delta_e, My)``: the body force (N) with ``elevator_force_share`` of the
+    trim deflection's own force (1: the plant's; 0: the elevons as pure moment generators),
+    the trim deflection (rad, within ``+-elevator_limit_rad``) and the moment left over (N m,
+    nonzero only where the trim saturates). Every strip's load is affine in the deflection
+    (:mod:`tailsitter.aero.segments`: the flap increments are linear in it at any alpha), so
+    two evaluations give the trim exactly.
+    """
+    fx0, fz0, my0 = plane_loads(aero, theta_rad, x_dot_m_s, z_dot_m_s, thrust_n, 0.0)
+    fx1, fz1, my1 = plane_loads(aero, theta_rad, x_dot_m_s, z_dot_m_s, thrust_n, ELEVATOR_STEP_RAD)
+    slope = (my1 - my0) / ELEVATOR_STEP_RAD
+    de = -my0 / slope if slope < 0.0 else 0.0
+    de = min(max(de, -elevator_limit_rad), elevator_limit_rad)
+    k = elevator_force_share * de / ELEVATOR_STEP_RAD
+    return fx0 + k * (fx1 - fx0), fz0 + k * (fz1 - fz0), de, my0 + slope * de
+
+
+def _pitch_root(
+    residual: Callable[[float], tuple[float, _Carried]],
+    guess_rad: float,
+    first_step_rad: float,
+    window_rad: float,
+    bounds_rad: tuple[float, float],
+) -> tuple[float, _Carried, bool]:
+    """The root of ``residual(theta)[0]`` reached from ``guess_rad`` by stepping toward it.
+
+    ``residual`` returns the quantity to zero, signed so that a positive value means "pitch
+    up", and the values to carry along for the root. Steps from ``first_step_rad``, doubling,
+    bracket the root within ``window_rad`` of the guess and within ``bounds_rad``; Illinois
+    regula falsi then refines it. Without a bracket, the pitch with the smallest residual
+    seen is returned, with False (a command that moves as little as it can toward the root).
+    """
+    low, high = bounds_rad
+    guess_rad = min(max(guess_rad, low), high)
+    r0, carried0 = residual(guess_rad)
+    if abs(r0) <= STRIP_ROOT_TOLERANCE_N:
+        return guess_rad, carried0, True
+    direction = 1.0 if r0 > 0.0 else -1.0
+    end = min(guess_rad + window_rad, high) if direction > 0.0 else max(guess_rad - window_rad, low)
+    if end == guess_rad:
+        return guess_rad, carried0, False  # against a bound with the root beyond it
+    a, fa = guess_rad, r0
+    best = (abs(r0), guess_rad, carried0)
+    step = max(first_step_rad, 1e-4)
+    while True:
+        b = guess_rad + direction * step
+        b = min(b, end) if direction > 0.0 else max(b, end)
+        fb, carried = residual(b)
+        if (fb > 0.0) != (fa > 0.0) or abs(fb) <= STRIP_ROOT_TOLERANCE_N:
+            break
+        if abs(fb) < best[0]:
+            best = (abs(fb), b, carried)
+        a, fa = b, fb
+        if b == end:
+            return best[1], best[2], False
+        step *= 2.0
+    root, side = b, 0
+    for _ in range(40):
+        if abs(fb) <= STRIP_ROOT_TOLERANCE_N or abs(b - a) < 1e-9:
+            break
+        c = (fa * b - fb * a) / (fa - fb)
+        fc, carried = residual(c)
+        root = c
+        if abs(fc) <= STRIP_ROOT_TOLERANCE_N:
+            break
+        if (fc > 0.0) == (fb > 0.0):  # Illinois: halve the end that stays twice
+            b, fb = c, fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        else:
+            a, fa = c, fc
+            if side == 1:
+                fb *= 0.5
+            side = 1
+    return root, carried, True
+
+
+def strip_command(
+    aero: SegmentModel,
+    mass_kg: float,
+    gravity_m_s2: float,
+    gains: TrajectoryGains,
+    position_m: tuple[float, float],
+    velocity_m_s: tuple[float, float],
+    reference: PathSample,
+    guess_rad: float,
+    thrust_guess_n: float,
+    *,
+    elevator_limit_rad: float,
+    elevator_force_share: float = 1.0,
+    first_step_rad: float = 2e-3,
+    window_rad: float = PITCH_WINDOW_RAD,
+    pitch_bounds_rad: tuple[float, float] = PITCH_ENVELOPE_RAD,
+    forward_accel_floor_m_s2: float = -math.inf,
+    known_force_n: tuple[float, float] = (0.0, 0.0),
+) -> StripCommand:
+    """Thrust and pitch such that thrust plus the trimmed strip model give Eq. 41's acceleration.
+
+    Eq. 41 asks ``T (cos theta, sin theta) + F_aero / m = (-A, -B)``, A and B the feedback
+    terms of Eqs. 43-44 without their aerodynamic part. Resolved in body axes, the
+    aerodynamic force must supply the component across the nose by itself,
+    ``r(theta) = Fz(theta) - m (-A, -B) . (sin theta, -cos theta) = 0``, and the thrust the
+    rest, ``T = m (-A, -B) . (cos theta, sin theta) - Fx`` (Eq. 45). The loads are
+    :func:`trimmed_loads` (elevons trimming the moment at that attitude, with
+    ``elevator_force_share`` of their force) at ``thrust_guess_n``: the slipstream of the last
+    command, the thrust's effect on the loads converging across ticks.
+
+    The root is the one :func:`consistent_command` picks, for the same reason: from the
+    previous command ``guess_rad``, step toward it (``r > 0``: the wing falls short across the
+    nose, pitch up) within ``pitch_bounds_rad`` (:func:`_pitch_root`). A root so reached has
+    ``dr/dtheta < 0``: the pitch loop is attracted to it.
+
+    ``forward_accel_floor_m_s2`` bounds the acceleration asked along x from below (a speed
+    floor); ``known_force_n`` (plane x, z, N) is a force acting besides thrust and the modelled
+    loads, which thrust and pitch then make up for. Where the root needs negative thrust
+    (braking harder than the drag can), the thrust is set to zero and the pitch solves the
+    vertical component alone: height is kept, the braking falls short.
+    """
+    x_dot, z_dot = velocity_m_s
+    a_term, b_term = ab_terms(gravity_m_s2, 0.0, 0.0, gains, position_m, velocity_m_s, reference)
+    a_term = min(a_term, -forward_accel_floor_m_s2)  # the acceleration asked along x is -A
+    # Thrust plus aerodynamic force needed, N, less a force known from elsewhere.
+    need_x = -mass_kg * a_term - known_force_n[0]
+    need_z = -mass_kg * b_term - known_force_n[1]
+    limit, share = elevator_limit_rad, elevator_force_share
+    bounds = (
+        max(pitch_bounds_rad[0], PITCH_ENVELOPE_RAD[0]),
+        min(pitch_bounds_rad[1], PITCH_ENVELOPE_RAD[1]),
+    )
+
+    def across(theta: float) -> tuple[float, _Carried]:
+        fx, fz, de, my = trimmed_loads(aero, theta, x_dot, z_dot, thrust_guess_n, limit, share)
+        c, s = math.cos(theta), math.sin(theta)
+        return fz - (need_x * s - need_z * c), (need_x * c + need_z * s - fx, de, my)
+
+    root, (thrust, trim, moment), consistent = _pitch_root(
+        across, guess_rad, first_step_rad, window_rad, bounds
+    )
+    if thrust < 0.0:
+
+        def vertical(theta: float) -> tuple[float, _Carried]:
+            fx, fz, de, my = trimmed_loads(aero, theta, x_dot, z_dot, 0.0, limit, share)
+            up = fx * math.sin(theta) - fz * math.cos(theta)  # the aerodynamic force's z part
+            return need_z - up, (0.0, de, my)
+
+        root, (thrust, trim, moment), consistent = _pitch_root(
+            vertical, guess_rad, first_step_rad, window_rad, bounds
         )
-        self._pitch_guess = command.pitch_command_rad
-        lat = self.lateral
-        bank = -(lat.k_rad_per_m * y + lat.kv_rad_per_m_s * y_dot)
-        bank = min(max(bank, -lat.limit_rad), lat.limit_rad)
-        # The bank turns about the path's (inertial, horizontal) x axis, after Eq. 47's attitude.
-        desired = quat.compose(
-            desired_quaternion(command.pitch_command_rad, self.heading_rad),
-            quat.from_axis_angle((c, s, 0.0), bank),
-        )
-        out = self.attitude(state, desired)
-        left, right = mix_elevons(out.delta_a_rad, out.delta_e_rad, self._limit)
-        throttle = min(math.sqrt(max(command.thrust_n, 0.0) / self._max_thrust), 1.0)
-        xd, zd = reference.position_m
-        e1, e2, e3, e4 = out.error.tolist()
-        self._telemetry = {
-            "x_m": x,
-            "x_cmd_m": xd,
-            "z_m": z,
-            "z_cmd_m": zd,
-            "x_error_m": x - xd,
-            "z_error_m": z - zd,
-            "cross_track_m": y,
-            "pitch_rad": pitch,
-            "pitch_cmd_rad": command.pitch_command_rad,
-            "thrust_cmd_n": command.thrust_n,
-            "alpha_model_rad": command.alpha_rad,
-            "bank_cmd_rad": bank,
-            "eta_eps1": e1,
-            "eta_eps2": e2,
-            "eta_eps3": e3,
-            "eta_eps4": e4,
-            "delta_a_cmd_rad": out.delta_a_rad,
-            "delta_e_cmd_rad": out.delta_e_rad,
-            "delta_r_cmd_rad": out.delta_r_rad,
-            "throttle_cmd": throttle,
-        }
-        return Command(throttle, left, right, out.delta_r_rad)
+    return StripCommand(
+        thrust_n=thrust,
+        pitch_command_rad=root,
+        elevator_trim_rad=trim,
+        pitching_moment_n_m=moment,
+        alpha_rad=angle_of_attack(root, x_dot, z_dot),
+        a_term=a_term,
+        b_term=b_term,
+        consistent=consistent,
+    )

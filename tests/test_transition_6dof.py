@@ -1,0 +1,494 @@
+"""The 6-DOF Fig. 7 flight (issue #4): MuJoCo, full-envelope aerodynamics, the paper's path.
+
+:func:`~tailsitter.paths.figure7_path`, the path the point-mass reproduction
+(test_longitudinal.py) flies within +-0.1 m, flown from standing on the ground
+(``InitialState()``) to standing on the ground again by
+:func:`~tailsitter.control.trajectory_policy.figure7_controller`: Eqs. 43-46 solved with the plant's
+own trimmed strip loads, commanding the quaternion attitude loop (Eqs. 25-27), with
+``aero="full"`` and the Sheldahl & Klimas NACA 0012 sections at Re 3.6e5.
+
+One 350 s flight (about 45 s of wall time) shared by the module's tests. Errors are taken
+against the path itself, not the controller's reference (``x_cmd_m``, ``z_cmd_m``), which after
+the pull-up holds where the manoeuvre ended and then rejoins the path.
+
+Measured on this flight, per segment of ``segment_spans()``, error max / RMS, m::
+
+    segment           span, s        x               z
+    hover (ground)      0 -   5     0     / 0       0     / 0
+    climb               5 -  87     0     / 0       0.005 / 0.001
+    transition         87 - 103    34.3   / 24.7    0.61  / 0.22
+    level             103 - 163    31.4   / 13.1    0.05  / 0.012
+    pull_up           163 - 167     0.006 / 0.003   0.28  / 0.18
+    transition_back   167 - 177     6.5   / 3.9    16.6   / 9.3
+    hover             177 - 186     5.3   / 5.2    14.9   / 14.3
+    descent           186 - 326.5   5.3   / 2.5    14.1   / 7.3
+    hover (landing)   326.5 - 350   0.12  / 0.06    0.05  / 0.004
+
+Why it cannot match the point mass in the transitions: between ~3 and ~7.5 m/s this Pogo has
+no trimmed level flight (:class:`~tailsitter.control.trajectory_policy.TransitionManeuvers`). It
+tips over at full thrust in about a second once the path moves at 0.5 m/s, and stays above
+9 m/s on the wing (trimmed stall at 7.6 m/s), so it runs ahead of the path's 16 s
+acceleration and closes the lead at the 1 m/s the 10 m/s level path gains on it. At the other
+end it zooms up out of the cruise into the vertical and rejoins the path over ``rejoin_s``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+from tailsitter import VehicleParams
+from tailsitter.aero.sections import section_curves
+from tailsitter.aero.segments import SegmentModel, control_moments
+from tailsitter.control.attitude import control_effectiveness
+from tailsitter.control.trajectory import TrajectoryGains, plane_loads, strip_command, trimmed_loads
+from tailsitter.control.trajectory_policy import MODES, TrajectoryController, figure7_controller
+from tailsitter.paths import LongitudinalPath, PathSample, figure7_path, rejoin
+from tailsitter.plant.simulator import Simulator
+from tailsitter.runner import SafetyMonitor, fly
+from tailsitter.state import InitialState
+
+DURATION_S = 350.0  # Fig. 7's time axis
+DEG = math.pi / 180.0
+# A "sudden" change happens within SUDDEN_S, as in test_longitudinal.py: 2.5 pitch time
+# constants, 16-64 times shorter than the path's blends.
+SUDDEN_S = 0.25
+TELEMETRY = (
+    "x_m",
+    "x_cmd_m",
+    "z_m",
+    "z_cmd_m",
+    "x_error_m",
+    "z_error_m",
+    "pitch_rad",
+    "pitch_cmd_rad",
+    "thrust_cmd_n",
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class Flight:
+    """The recorded columns, the path sampled at the same ticks and the final contact."""
+
+    columns: dict[str, NDArray[np.float64]]
+    path: LongitudinalPath
+    reference: dict[str, NDArray[np.float64]]  # path.sample_arrays at the log's times
+    controller: TrajectoryController
+    feet_down: bool
+    hull_down: bool
+
+    @property
+    def time_s(self) -> NDArray[np.float64]:
+        return self.columns["time_s"]
+
+    @property
+    def x_error_m(self) -> NDArray[np.float64]:
+        return self.columns["x_m"] - self.reference["x_m"]
+
+    @property
+    def z_error_m(self) -> NDArray[np.float64]:
+        return self.columns["z_m"] - self.reference["z_m"]
+
+    @property
+    def airspeed_m_s(self) -> NDArray[np.float64]:
+        c = self.columns
+        return np.hypot(c["v_north_m_s"], c["v_down_m_s"])  # still air, heading north
+
+    @property
+    def alpha_rad(self) -> NDArray[np.float64]:
+        """The freestream angle of attack of the outer wing: pitch over the flight path."""
+        c = self.columns
+        return c["pitch_rad"] - np.arctan2(-c["v_down_m_s"], c["v_north_m_s"])
+
+    def mode_is(self, name: str) -> NDArray[np.bool_]:
+        return np.asarray(self.columns["mode"] == MODES.index(name))
+
+    def between(self, t0: float, t1: float) -> NDArray[np.bool_]:
+        return np.asarray((self.time_s >= t0) & (self.time_s < t1))
+
+
+@pytest.fixture(scope="module")
+def flight(pogo: VehicleParams) -> Flight:
+    section = section_curves("naca0012")
+    sim = Simulator(pogo, aero="full", section=section, initial=InitialState())
+    controller = figure7_controller(pogo, section)
+    log = fly(sim, controller, DURATION_S, monitor=SafetyMonitor(sim))
+    columns = {name: log[name].copy() for name in log.names}
+    path = controller.path
+    contact = sim.ground_contact()
+    return Flight(
+        columns, path, path.sample_arrays(columns["time_s"]), controller, contact.feet, contact.hull
+    )
+
+
+@pytest.fixture(scope="module")
+def aero(pogo: VehicleParams) -> SegmentModel:
+    return SegmentModel.from_vehicle(pogo, section_curves("naca0012"))
+
+
+def _span(flight: Flight, index: int) -> tuple[str, float, float]:
+    return flight.path.segment_spans()[index]
+
+
+def _errors(flight: Flight, index: int) -> tuple[float, float, float, float]:
+    """(x max, x RMS, z max, z RMS) of the error against the path in one segment, m."""
+    _, t0, t1 = _span(flight, index)
+    inside = flight.between(t0, t1 + (1e-9 if t1 >= DURATION_S else 0.0))
+    ex, ez = flight.x_error_m[inside], flight.z_error_m[inside]
+    return (
+        float(np.max(np.abs(ex))),
+        float(np.sqrt(np.mean(ex**2))),
+        float(np.max(np.abs(ez))),
+        float(np.sqrt(np.mean(ez**2))),
+    )
+
+
+def _largest_fall(flight: Flight, t0: float, t1: float) -> tuple[float, float]:
+    """(largest thrust fall between two samples of [t0, t1], the thrust where it starts), N."""
+    thrust = flight.columns["thrust_n"][flight.between(t0, t1)]
+    falls = thrust - np.minimum.accumulate(thrust[::-1])[::-1]
+    i = int(np.argmax(falls))
+    return float(falls[i]), float(thrust[i])
+
+
+def _drag_free_change(path: LongitudinalPath, mass: float, g: float, t0: float, t1: float) -> float:
+    """How much m |a_d - G/m| varies over [t0, t1]: what the path alone asks of the thrust."""
+    s = path.sample_arrays(np.linspace(t0, t1, 201))
+    need = mass * np.hypot(s["x_ddot_m_s2"], s["z_ddot_m_s2"] + g)
+    return float(need.max() - need.min())
+
+
+def _first(flight: Flight, name: str, after_s: float = 0.0) -> float:
+    """The first time the controller is in mode ``name`` after ``after_s``, s."""
+    t = flight.time_s
+    return float(t[flight.mode_is(name) & (t > after_s)][0])
+
+
+def _level_trim(pogo: VehicleParams, aero: SegmentModel, speed: float) -> tuple[float, float]:
+    """(pitch, thrust) of steady level flight at ``speed`` in the plant's trimmed strip model."""
+    g = pogo.environment.gravity_m_s2
+    here = PathSample(0.0, (0.0, 0.0), (speed, 0.0), (0.0, 0.0), (0.0, 0.0))
+    pitch, thrust = 0.1, 0.2
+    for _ in range(20):  # the slipstream of the thrust guess: a fixed point within a few passes
+        c = strip_command(
+            aero,
+            pogo.mass.mass_kg,
+            g,
+            TrajectoryGains(1.0, 1.0),
+            (0.0, 0.0),
+            (speed, 0.0),
+            here,
+            pitch,
+            thrust,
+            elevator_limit_rad=pogo.elevons.deflection_limit_rad,
+        )
+        pitch, thrust = c.pitch_command_rad, c.thrust_n
+    return pitch, thrust
+
+
+# --- the flight -------------------------------------------------------------------------
+
+
+def test_flies_the_whole_path_and_lands_standing(flight: Flight, pogo: VehicleParams) -> None:
+    t = flight.time_s
+    assert t[-1] == pytest.approx(DURATION_S, abs=1e-6)  # no FlightEnded: no crash, no divergence
+    assert np.all(np.isfinite(flight.columns["thrust_n"]))
+    assert set(TELEMETRY) <= set(flight.columns)
+    # The regimes in the order the path asks for them, each entered once: no fallback, no stall-out.
+    modes = flight.columns["mode"].astype(int)
+    sequence = [MODES[m] for i, m in enumerate(modes) if i == 0 or m != modes[i - 1]]
+    assert sequence == ["landed", "vertical", "tip_over", "wing", "pull_up", "vertical", "landed"]
+    # Standing on its feet at the path's end, nose up, motor off.
+    assert flight.feet_down
+    assert not flight.hull_down
+    end_x, end_z = flight.reference["x_m"][-1], flight.reference["z_m"][-1]
+    # 0.2 m: the feet touch with the hover loop (0.8 rad/s) still closing the 0.1 m the
+    # descent's 4 s deceleration leaves; standing, the vehicle stays where it touched.
+    assert abs(flight.columns["x_m"][-1] - end_x) < 0.2
+    assert abs(flight.columns["z_m"][-1] - end_z) < 0.01  # on the ground: contact penetration
+    assert flight.columns["pitch_rad"][-1] == pytest.approx(math.pi / 2, abs=1 * DEG)  # on its tail
+    assert flight.columns["thrust_cmd_n"][-1] == 0.0
+    assert abs(flight.columns["cross_track_m"]).max() < 2.0  # lateral hold: a wingspan-scale band
+
+
+def test_climb_and_landing_track_within_the_papers_band(flight: Flight) -> None:
+    """Nose up at 0.4 m/s the wing is edge-on to the flow and the 6-DOF flies like the paper's
+    point mass: Fig. 7's +-0.1 m band holds, on x and z, max and RMS."""
+    x_max, x_rms, z_max, z_rms = _errors(flight, 0)
+    assert max(x_max, x_rms, z_max, z_rms) < 1e-3  # standing on the ground, motor off
+    x_max, x_rms, z_max, z_rms = _errors(flight, 1)
+    assert x_max <= 0.1
+    assert z_max <= 0.1
+    assert x_rms <= 0.05
+    assert z_rms <= 0.05
+    x_max, x_rms, z_max, z_rms = _errors(flight, 8)
+    # x: 0.2 m, the touchdown drift above; z: the paper's band (touchdown on the feet).
+    assert x_max <= 0.2
+    assert x_rms <= 0.1
+    assert z_max <= 0.1
+    assert z_rms <= 0.05
+
+
+def test_transition_and_level_lead_is_the_speed_floors(flight: Flight) -> None:
+    """The only large error of the forward flight is the lead the wing's speed floor forces.
+
+    Tipping over when the path moves at ``tip_over_start_speed`` and flying no slower than
+    ``speed_floor`` (the trimmed stall is 7.6 m/s), the vehicle can get ahead of the path by at
+    most ``e_b(t)``, the integral of ``v_cap - v_path`` since the tip-over started, never
+    negative (``v_cap`` = the floor plus 0.2 m/s for the floor's first-order overshoot). In
+    level flight the path outruns the floor and e_b falls back to zero: from then on, the
+    wing-borne band. Checked pointwise, so the RMS follows.
+    """
+    ts = flight.controller.transitions
+    t = flight.time_s
+    (_, t_start, _), (_, _, t_end) = _span(flight, 2), _span(flight, 3)
+    ref = flight.reference
+    v_path = np.hypot(ref["x_dot_m_s"], ref["z_dot_m_s"])
+    t0 = float(t[(t > t_start - 5.0) & (v_path > ts.tip_over_start_speed_m_s)][0])
+    v_cap = ts.speed_floor_m_s + 0.2
+    inside = flight.between(t0, t_end)
+    bound = np.zeros(int(inside.sum()))
+    dt = np.diff(t[inside], prepend=t0)
+    for i, (step, v) in enumerate(zip(dt, v_path[inside], strict=True)):
+        bound[i] = max((bound[i - 1] if i else 0.0) + (v_cap - v) * step, 0.0)
+    ex = flight.x_error_m[inside]
+    # 0.5 m: the lead band: the hover loop's error at the tip-over start plus the wing-borne band.
+    assert np.all(ex <= bound + 0.5)
+    assert float(ex.min()) >= -1.0  # never behind: a stall-out would lag the path
+    # The lead peaks (34 m) when the path reaches the floor, and is gone before the level ends.
+    assert bound.max() < 50.0  # 9.2 m/s against a 16 s blend from 0.5 m/s: ~46 m
+    assert bound[-1] == 0.0
+    caught = flight.between(t0 + 60.0, t_end)  # well after e_b reached zero (~57 s)
+    assert float(np.max(np.abs(flight.x_error_m[caught]))) < 0.1  # the paper's band again
+
+
+def test_wing_borne_height_band(flight: Flight, pogo: VehicleParams, aero: SegmentModel) -> None:
+    """Wing-borne, the height error is the lift the attitude loop's pitch lag costs.
+
+    Eq. 42 has no integral: the height settles where ``m kp e`` makes up the lift lost to the
+    pitch lagging its command by ``d``, ``e = (dL/dtheta) d / (m kp)``, dL/dtheta the trimmed
+    strip model's lift slope at the 10 m/s cruise (~49 N/rad). Allow a lag of 0.3 deg in the
+    level and the pull-up segments (asserted: the elevator's integral removes the servos'
+    sag, the one standing cause): 0.5 m.
+    """
+    lag = 0.3 * DEG
+    pitch, thrust = _level_trim(pogo, aero, 10.0)
+
+    def vertical(theta: float) -> float:
+        fx, fz, _, _ = trimmed_loads(aero, theta, 10.0, 0.0, thrust, pogo.elevons.deflection_limit_rad)
+        return fx * math.sin(theta) - fz * math.cos(theta) + thrust * math.sin(theta)
+
+    slope = (vertical(pitch + 0.01) - vertical(pitch - 0.01)) / 0.02
+    kp = flight.controller.gains.kp_per_s2
+    band = slope * lag / (pogo.mass.mass_kg * kp)
+    assert 0.3 < band < 0.6  # the formula's value here: 0.5 m
+    for index in (3, 4):  # level, pull_up
+        _, t0, t1 = _span(flight, index)
+        inside = flight.between(t0, t1)
+        c = flight.columns
+        assert float(np.max(np.abs(c["pitch_rad"][inside] - c["pitch_cmd_rad"][inside]))) <= lag
+        x_max, x_rms, z_max, z_rms = _errors(flight, index)
+        assert z_max <= band
+        assert z_rms <= band / 2
+        if index == 4:
+            assert x_max <= band
+            assert x_rms <= band / 2
+    # The transition: the tip-over holds the height on thrust alone, then hands it to the wing.
+    # 1 m: weight on neither (a stall-out in the handover) drops the vehicle 1 m in 0.45 s.
+    _, _, z_max, z_rms = _errors(flight, 2)
+    assert z_max <= 1.0
+    assert z_rms <= 0.5
+
+
+def test_zoom_and_rejoin(flight: Flight) -> None:
+    """Out of the cruise the vehicle pulls up into the vertical, not along the path.
+
+    The pull-up (alpha at the 9 deg limit, the pitch rising at most 1 rad/s, the thrust holding
+    the entry speed up to 60 deg of climb, then bleeding it to 3 m/s) climbs ~24 m while the
+    path's own pull-up and slide climb ~21 m, and ends ~5 m past the path's stopping point. The
+    vehicle hovers there, then rejoins the path over ``rejoin_s`` through the descent.
+    Bounds: the zoom's measured size (max 6.5 m and 16.6 m, RMS 5.2 m and 14.3 m) plus ~25%
+    (a regression envelope, not a performance claim); then the controller's tracking of its
+    own reference, and the rejoin completed by ``rejoin_s`` after the path came to rest.
+    """
+    for index in (5, 6, 7):  # transition_back, hover, descent
+        x_max, x_rms, z_max, z_rms = _errors(flight, index)
+        assert x_max <= 8.0
+        assert z_max <= 20.0
+        assert x_rms <= 6.5
+        assert z_rms <= 18.0
+    c, t = flight.columns, flight.time_s
+    # Above the path, never below it: the zoom gains height, a stall-out would lose it.
+    after = flight.between(_span(flight, 4)[1], _span(flight, 8)[1])
+    assert float(flight.z_error_m[after].min()) >= -1.0
+    # Nose up, the hover loop tracks its reference (hold, then rejoin) within 1 m: the hover
+    # overshoot of the hold point after the zoom's 3 m/s vertical exit (0.7 m measured).
+    hover = flight.between(_first(flight, "vertical", after_s=100.0) + 5.0, _span(flight, 8)[1])
+    assert float(np.max(np.abs(c["x_error_m"][hover]))) <= 1.0
+    assert float(np.max(np.abs(c["z_error_m"][hover]))) <= 1.0
+    # Rejoined: from rest + rejoin_s on, the reference is the path and the band is the hover's.
+    v = np.abs(flight.reference["x_dot_m_s"])
+    rest = float(t[(t > _span(flight, 5)[1] - 5.0) & (v < 0.05)][0])
+    rejoined = flight.between(rest + flight.controller.transitions.rejoin_s, _span(flight, 8)[1])
+    assert rejoined.sum() > 1000  # 10 s at least: the descent is long enough to rejoin
+    assert float(np.max(np.abs(flight.x_error_m[rejoined]))) <= 0.2  # 0.2 m: as at touchdown
+    assert float(np.max(np.abs(flight.z_error_m[rejoined]))) <= 0.1  # the paper's band
+
+
+def test_no_stall_out(flight: Flight) -> None:
+    """Stall-out, quantified: the wing never stalls wing-borne and the attitude never departs.
+
+    Wing-borne the outer wing sees the freestream at ``pitch - gamma`` (no slipstream, no
+    rotation to speak of): it stays below the section's lift peak (10 deg at Re 3.6e5) and
+    the airspeed above the floor, 1.3 m/s above the trimmed stall. The pitch follows its
+    command everywhere (the departure of the old controller, the tuck-under at 92 s, left it
+    by 60 deg within a second, pitching at 4-6 rad/s).
+    """
+    c, t = flight.columns, flight.time_s
+    ts = flight.controller.transitions
+    section = section_curves("naca0012")
+    grid = np.linspace(0.0, 20.0 * DEG, 2001)
+    lift_peak = float(grid[np.argmax(section.cl_array(grid))])
+    wing = flight.mode_is("wing")
+    assert float(flight.alpha_rad[wing].max()) < lift_peak
+    assert float(flight.alpha_rad[wing].min()) > -ts.alpha_limit_rad  # never pushed over
+    # 0.1 m/s: the floor is first order at kd = 2.4 /s, the handover dips it by that much.
+    assert float(flight.airspeed_m_s[wing].min()) >= ts.speed_floor_m_s - 0.1
+    error = np.abs(c["pitch_rad"] - c["pitch_cmd_rad"])
+    # 8 deg: the tip-over's 1.25 rad/s ramp start against the 10 rad/s loop, rate / w = 7.2 deg.
+    assert float(error.max()) <= 8.0 * DEG
+    # 2.5 deg wing-borne: the tip-over's pitch-rate transient decaying at the handover.
+    assert float(error[wing].max()) <= 2.5 * DEG
+    assert float(c["pitch_rad"].min()) >= ts.wing_pitch_floor_rad  # no dive
+    # Twice the fastest commanded pitch rate (1.5 rad/s): no runaway rotation about any axis.
+    for axis in ("p", "q", "r"):
+        assert float(np.max(np.abs(c[f"{axis}_body_rad_s"]))) <= 3.0
+    # The speed band with no trim is crossed fast: the ramp's length plus 1 s to gain speed.
+    tip = t[flight.mode_is("tip_over")]
+    assert tip[-1] - tip[0] <= (math.pi / 2 - ts.tip_over_pitch_rad) / ts.tip_over_rate_rad_s + 1.0
+
+
+def test_thrust_vertical_against_level(flight: Flight, pogo: VehicleParams, aero: SegmentModel) -> None:
+    """Fig. 7: "much more thrust is required for the vertical flight regions".
+
+    Climbing at 0.4 m/s nose up, the thrust is the weight plus the slipstream's profile drag
+    on the wing and fins (the strip model at zero airspeed); in the caught-up cruise it is the
+    trimmed level thrust of the same model at 10 m/s.
+    """
+    c = flight.columns
+    weight = pogo.weight_n
+    slipstream_drag = -plane_loads(aero, math.pi / 2, 0.0, 0.0, weight, 0.0)[0]
+    assert 0.01 * weight < slipstream_drag < 0.05 * weight
+    climb = flight.between(10.0, 85.0)  # after the take-off blend, before the tip-over
+    # 0.5%: the 0.4 m/s freestream's drag and the slipstream growing with the thrust.
+    assert float(np.mean(c["thrust_n"][climb])) == pytest.approx(weight + slipstream_drag, rel=0.005)
+    _, level_thrust = _level_trim(pogo, aero, 10.0)
+    cruise = flight.between(_span(flight, 3)[2] - 20.0, _span(flight, 3)[2])  # level, caught up
+    # 2%: the lateral hold's bank and the elevator's integral move the trim by a hair.
+    assert float(np.mean(c["thrust_n"][cruise])) == pytest.approx(level_thrust, rel=0.02)
+    # The point mass needs 28 times more; the 6-DOF's wing has the elevator's and fins' drag.
+    assert float(c["thrust_n"][climb].min()) > 10 * float(c["thrust_n"][cruise].max())
+
+
+def test_sudden_thrust_drops(flight: Flight, pogo: VehicleParams) -> None:
+    """Fig. 8's two sudden drops appear, at regime changes rather than at the stall.
+
+    Vertical to level: the tip-over runs at full thrust (the height held by the tilting
+    propeller) until the wing flies at 9 m/s; there the wing takes the weight and the thrust
+    falls to what the excess speed allows (none): more than half of it within SUDDEN_S of the
+    handover, ten times what the path explains (the paper's mechanism, the lift re-attaching,
+    is here the handover's). Level to vertical: the zoom's thrust, bleeding the speed in the
+    vertical, drops when the hover takes over at the end of the slide into the vertical: more
+    than 1% of the weight, the smallest step legible at Fig. 8's scale.
+    """
+    g = pogo.environment.gravity_m_s2
+    mass = pogo.mass.mass_kg
+    handover = _first(flight, "wing")
+    fall, before = _largest_fall(flight, handover - SUDDEN_S, handover + SUDDEN_S)
+    assert before == pytest.approx(pogo.max_thrust_n, rel=0.01)  # the tip-over's full thrust
+    assert fall >= 0.5 * before
+    path = flight.path
+    assert fall >= 10 * _drag_free_change(path, mass, g, handover - SUDDEN_S, handover + SUDDEN_S)
+    end_of_slide = _first(flight, "vertical", after_s=handover)
+    fall, _ = _largest_fall(flight, end_of_slide - SUDDEN_S, end_of_slide + SUDDEN_S)
+    assert fall >= 0.01 * pogo.weight_n
+    assert fall >= 10 * _drag_free_change(path, mass, g, end_of_slide - SUDDEN_S, end_of_slide + SUDDEN_S)
+
+
+# --- the pure pieces --------------------------------------------------------------------
+
+
+def test_control_moments_reduce_to_the_hover_model(pogo: VehicleParams, aero: SegmentModel) -> None:
+    """At zero airspeed the aileron and elevator slopes are the hover model's (Eqs. 13-15):
+    the slipstream strips keep the paper's flap increments. The rudder differs as in
+    test_aero_segments (the rudder where it is, not Eq. 16's full jet height)."""
+    weight = pogo.weight_n
+    moments, slopes, force = control_moments(aero, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), weight, (0.0, 0.0, 0.0))
+    hover = control_effectiveness(pogo, weight)
+    assert moments == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
+    assert slopes[:2] == pytest.approx(hover[:2], rel=1e-9)
+    assert slopes[2] == pytest.approx(hover[2], rel=0.1)
+    # The elevons' force per unit moment, the hover position loop's non-minimum phase (Eq. 13).
+    assert abs(force[2] / slopes[1]) == pytest.approx(13.3, rel=0.01)
+
+
+def test_trimmed_loads_zero_the_moment_exactly(pogo: VehicleParams, aero: SegmentModel) -> None:
+    """The loads are affine in the deflection: two evaluations trim exactly, at any alpha."""
+    limit = pogo.elevons.deflection_limit_rad
+    for theta, x_dot, z_dot, thrust in ((0.07, 10.0, 0.0, 0.2), (0.6, 5.0, 0.5, 3.0), (1.4, 1.0, 0.2, 3.4)):
+        fx, fz, de, my = trimmed_loads(aero, theta, x_dot, z_dot, thrust, limit)
+        if abs(de) < limit:
+            assert my == pytest.approx(0.0, abs=1e-12)
+            assert plane_loads(aero, theta, x_dot, z_dot, thrust, de) == pytest.approx(
+                (fx, fz, 0.0), abs=1e-12
+            )
+        else:
+            assert my != 0.0  # saturated: the moment left is reported
+
+
+def test_strip_command_at_rest_is_the_hover(pogo: VehicleParams, aero: SegmentModel) -> None:
+    """Still, with no error: nose up, the thrust the weight plus the slipstream's drag."""
+    here = PathSample(0.0, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
+    weight = pogo.weight_n
+    c = strip_command(
+        aero,
+        pogo.mass.mass_kg,
+        pogo.environment.gravity_m_s2,
+        TrajectoryGains(1.0, 1.0),
+        (0.0, 0.0),
+        (0.0, 0.0),
+        here,
+        math.pi / 2,
+        weight,
+        elevator_limit_rad=pogo.elevons.deflection_limit_rad,
+    )
+    assert c.consistent
+    assert c.pitch_command_rad == pytest.approx(math.pi / 2, abs=1e-12)
+    drag = -plane_loads(aero, math.pi / 2, 0.0, 0.0, weight, 0.0)[0]
+    assert c.thrust_n == pytest.approx(weight + drag, rel=1e-9)
+
+
+def test_rejoin_fades_the_offset_smoothly() -> None:
+    path = figure7_path()
+    offset, start, duration = (5.0, 14.0), 180.0, 120.0
+    at_start = rejoin(path.sample(start), offset, start, duration)
+    s0 = path.sample(start)
+    assert at_start.position_m == pytest.approx((s0.position_m[0] + 5.0, s0.position_m[1] + 14.0), abs=1e-12)
+    assert at_start.velocity_m_s == pytest.approx(s0.velocity_m_s, abs=1e-12)  # no step in rate
+    assert rejoin(path.sample(start + duration), offset, start, duration) == path.sample(start + duration)
+    mid = rejoin(path.sample(start + duration / 2), offset, start, duration)
+    sm = path.sample(start + duration / 2)
+    peak = 15.0 / 8.0 / duration  # the quintic's peak rate, at the middle
+    assert mid.velocity_m_s[1] - sm.velocity_m_s[1] == pytest.approx(-14.0 * peak, rel=1e-12)
+    # The peak fade rate, 0.22 m/s, stays below the 0.8 m/s descent where hovering turns unstable.
+    assert 14.0 * peak < 0.8
+
+
+def test_figure7_controller_flies_figure7_path(pogo: VehicleParams) -> None:
+    controller = figure7_controller(pogo, section_curves("naca0012"))
+    assert controller.path.segment_spans() == figure7_path().segment_spans()
+    assert controller.rate_hz == 100.0
