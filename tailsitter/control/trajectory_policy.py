@@ -288,7 +288,6 @@ class TrajectoryController:
         left, right = mix_elevons(out.delta_a_rad, out.delta_e_rad, self._limit)
         throttle = min(math.sqrt(max(thrust_cmd, 0.0) / self._max_thrust), 1.0)
         xd, zd = reference.position_m
-        e1, e2, e3, e4 = out.error.tolist()
         self._telemetry = {
             "x_m": x,
             "x_cmd_m": xd,
@@ -303,13 +302,7 @@ class TrajectoryController:
             "thrust_cmd_n": thrust_cmd,
             "alpha_model_rad": alpha,
             "bank_cmd_rad": bank,
-            "eta_eps1": e1,
-            "eta_eps2": e2,
-            "eta_eps3": e3,
-            "eta_eps4": e4,
-            "delta_a_cmd_rad": out.delta_a_rad,
-            "delta_e_cmd_rad": out.delta_e_rad,
-            "delta_r_cmd_rad": out.delta_r_rad,
+            **out.telemetry(),
             "throttle_cmd": throttle,
             **extra,
         }
