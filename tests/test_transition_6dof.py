@@ -7,7 +7,8 @@
 own trimmed strip loads, commanding the quaternion attitude loop (Eqs. 25-27), with
 ``aero="full"`` and the Sheldahl & Klimas NACA 0012 sections at Re 3.6e5.
 
-One 350 s flight (about 45 s of wall time) shared by the module's tests. Errors are taken
+One 350 s run of the built-in scenario ``fig7_transition_6dof`` (about 50 s of wall time,
+outputs included) shared by the module's tests. Errors are taken
 against the path itself, not the controller's reference (``x_cmd_m``, ``z_cmd_m``), which after
 the pull-up holds where the manoeuvre ended and then rejoins the path.
 
@@ -35,11 +36,13 @@ end it zooms up out of the cruise into the vertical and rejoins the path over ``
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import numpy as np
 import pytest
 from numpy.typing import NDArray
+from rrd import entity_paths, read_scalars
 
 from tailsitter import VehicleParams
 from tailsitter.aero.sections import section_curves
@@ -48,9 +51,8 @@ from tailsitter.control.attitude import control_effectiveness
 from tailsitter.control.trajectory import TrajectoryGains, plane_loads, strip_command, trimmed_loads
 from tailsitter.control.trajectory_policy import MODES, TrajectoryController, figure7_controller
 from tailsitter.paths import LongitudinalPath, PathSample, figure7_path, rejoin
-from tailsitter.plant.simulator import Simulator
-from tailsitter.runner import SafetyMonitor, fly
-from tailsitter.state import InitialState
+from tailsitter.runner import RunResult, run
+from tailsitter.scenario import load_scenario
 
 DURATION_S = 350.0  # Fig. 7's time axis
 DEG = math.pi / 180.0
@@ -72,14 +74,16 @@ TELEMETRY = (
 
 @dataclasses.dataclass(frozen=True)
 class Flight:
-    """The recorded columns, the path sampled at the same ticks and the final contact."""
+    """The run's recorded columns and outputs, the path sampled at the same ticks, the policy."""
 
-    columns: dict[str, NDArray[np.float64]]
+    result: RunResult
     path: LongitudinalPath
     reference: dict[str, NDArray[np.float64]]  # path.sample_arrays at the log's times
     controller: TrajectoryController
-    feet_down: bool
-    hull_down: bool
+
+    @property
+    def columns(self) -> dict[str, NDArray[np.float64]]:
+        return self.result.columns
 
     @property
     def time_s(self) -> NDArray[np.float64]:
@@ -112,17 +116,13 @@ class Flight:
 
 
 @pytest.fixture(scope="module")
-def flight(pogo: VehicleParams) -> Flight:
-    section = section_curves("naca0012")
-    sim = Simulator(pogo, aero="full", section=section, initial=InitialState())
-    controller = figure7_controller(pogo, section)
-    log = fly(sim, controller, DURATION_S, monitor=SafetyMonitor(sim))
-    columns = {name: log[name].copy() for name in log.names}
+def flight(pogo: VehicleParams, tmp_path_factory: pytest.TempPathFactory) -> Flight:
+    """The built-in scenario, run as ``tailsitter run fig7_transition_6dof`` runs it."""
+    result = run(load_scenario("fig7_transition_6dof"), tmp_path_factory.mktemp("fig7_6dof"))
+    # The scenario's policy, gain for gain (test_scenario.py pins the two equal).
+    controller = figure7_controller(pogo, section_curves("naca0012"))
     path = controller.path
-    contact = sim.ground_contact()
-    return Flight(
-        columns, path, path.sample_arrays(columns["time_s"]), controller, contact.feet, contact.hull
-    )
+    return Flight(result, path, path.sample_arrays(result.columns["time_s"]), controller)
 
 
 @pytest.fixture(scope="module")
@@ -195,16 +195,18 @@ def _level_trim(pogo: VehicleParams, aero: SegmentModel, speed: float) -> tuple[
 
 def test_flies_the_whole_path_and_lands_standing(flight: Flight, pogo: VehicleParams) -> None:
     t = flight.time_s
-    assert t[-1] == pytest.approx(DURATION_S, abs=1e-6)  # no FlightEnded: no crash, no divergence
+    # "ok": the safety monitor saw no hull or propeller contact, no hard touchdown, no divergence.
+    assert flight.result.status == "ok", flight.result.message
+    assert t[-1] == pytest.approx(DURATION_S, abs=1e-6)
     assert np.all(np.isfinite(flight.columns["thrust_n"]))
     assert set(TELEMETRY) <= set(flight.columns)
     # The regimes in the order the path asks for them, each entered once: no fallback, no stall-out.
     modes = flight.columns["mode"].astype(int)
     sequence = [MODES[m] for i, m in enumerate(modes) if i == 0 or m != modes[i - 1]]
     assert sequence == ["landed", "vertical", "tip_over", "wing", "pull_up", "vertical", "landed"]
-    # Standing on its feet at the path's end, nose up, motor off.
-    assert flight.feet_down
-    assert not flight.hull_down
+    # Standing on its feet at the path's end (at rest, nose up, at the standing height), motor off.
+    speed = np.linalg.norm([flight.columns[f"v_{a}_m_s"][-1] for a in ("north", "east", "down")])
+    assert speed < 1e-3
     end_x, end_z = flight.reference["x_m"][-1], flight.reference["z_m"][-1]
     # 0.2 m: the feet touch with the hover loop (0.8 rad/s) still closing the 0.1 m the
     # descent's 4 s deceleration leaves; standing, the vehicle stays where it touched.
@@ -417,6 +419,26 @@ def test_sudden_thrust_drops(flight: Flight, pogo: VehicleParams) -> None:
     fall, _ = _largest_fall(flight, end_of_slide - SUDDEN_S, end_of_slide + SUDDEN_S)
     assert fall >= 0.01 * pogo.weight_n
     assert fall >= 10 * _drag_free_change(path, mass, g, end_of_slide - SUDDEN_S, end_of_slide + SUDDEN_S)
+
+
+def test_the_run_leaves_the_data_of_every_panel_of_figs_7_and_8(flight: Flight) -> None:
+    """Pitch, thrust, x, z and their errors (Fig. 7 a-f; Fig. 8 is the thrust's detail) in
+    the recording, the CSV and the figures; the summary agrees with the recording."""
+    out = flight.result.out_dir
+    assert out is not None
+    for name in ("recording.rrd", "timeseries.csv", "summary.json", "figure.png", "figure_thrust_detail.png"):
+        assert (out / name).is_file(), name
+    rrd = str(out / "recording.rrd")
+    panels = {"/plots/pitch", "/plots/thrust", "/plots/x_error", "/plots/z_error", "/world/vehicle"}
+    assert panels <= entity_paths(rrd)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok"
+    assert len(summary["tracking"]["segments"]) == len(flight.path.segment_spans())
+    _, z_error = read_scalars(rrd, "/plots/z_error")
+    assert np.abs(z_error).max() == pytest.approx(summary["tracking"]["z_error_m"]["max"], rel=1e-9)
+    with (out / "timeseries.csv").open() as f:
+        header = f.readline().strip().split(",")
+    assert set(TELEMETRY) | {"thrust_n", "time_s"} <= set(header)
 
 
 # --- the pure pieces --------------------------------------------------------------------
