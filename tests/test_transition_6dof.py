@@ -8,9 +8,10 @@ own trimmed strip loads, commanding the quaternion attitude loop (Eqs. 25-27), w
 ``aero="full"`` and the Sheldahl & Klimas NACA 0012 sections at Re 3.6e5.
 
 One 350 s run of the built-in scenario ``fig7_transition_6dof`` (about 50 s of wall time,
-outputs included) shared by the module's tests. Errors are taken
-against the path itself, not the controller's reference (``x_cmd_m``, ``z_cmd_m``), which after
-the pull-up holds where the manoeuvre ended and then rejoins the path.
+outputs included) shared by the module's tests. Errors are taken against the path itself
+(``x_cmd_m``, ``z_cmd_m``, what the summary and the figure report), not the controller's
+reference (``x_ref_m``, ``z_ref_m``), which after the pull-up holds where the manoeuvre ended
+and then rejoins the path.
 
 Measured on this flight, per segment of ``segment_spans()``, error max / RMS, m::
 
@@ -330,8 +331,8 @@ def test_zoom_and_rejoin(flight: Flight) -> None:
     # Nose up, the hover loop tracks its reference (hold, then rejoin) within 1 m: the hover
     # overshoot of the hold point after the zoom's 3 m/s vertical exit (0.7 m measured).
     hover = flight.between(_first(flight, "vertical", after_s=100.0) + 5.0, _span(flight, 8)[1])
-    assert float(np.max(np.abs(c["x_error_m"][hover]))) <= 1.0
-    assert float(np.max(np.abs(c["z_error_m"][hover]))) <= 1.0
+    assert float(np.max(np.abs(c["x_m"][hover] - c["x_ref_m"][hover]))) <= 1.0
+    assert float(np.max(np.abs(c["z_m"][hover] - c["z_ref_m"][hover]))) <= 1.0
     # Rejoined: from rest + rejoin_s on, the reference is the path and the band is the hover's.
     v = np.abs(flight.reference["x_dot_m_s"])
     rest = float(t[(t > _span(flight, 5)[1] - 5.0) & (v < 0.05)][0])
@@ -439,6 +440,10 @@ def test_the_run_leaves_the_data_of_every_panel_of_figs_7_and_8(flight: Flight) 
     with (out / "timeseries.csv").open() as f:
         header = f.readline().strip().split(",")
     assert set(TELEMETRY) | {"thrust_n", "time_s"} <= set(header)
+    # The summary's errors are the path's: the zoom's 16.6 m above it, not the hold's 0.7 m.
+    assert summary["tracking"]["z_error_m"]["max"] == pytest.approx(
+        float(np.max(np.abs(flight.z_error_m))), rel=1e-9
+    )
 
 
 # --- the pure pieces --------------------------------------------------------------------

@@ -287,14 +287,19 @@ class TrajectoryController:
         )
         left, right = mix_elevons(out.delta_a_rad, out.delta_e_rad, self._limit)
         throttle = min(math.sqrt(max(thrust_cmd, 0.0) / self._max_thrust), 1.0)
+        # Commands and errors are the path's (what Fig. 7 plots); the reference the generator
+        # tracks (the path, or after a pull-up its hold and rejoin) is x_ref_m, z_ref_m.
+        xp, zp = self.path.sample(time_s).position_m
         xd, zd = reference.position_m
         self._telemetry = {
             "x_m": x,
-            "x_cmd_m": xd,
+            "x_cmd_m": xp,
             "z_m": z,
-            "z_cmd_m": zd,
-            "x_error_m": x - xd,
-            "z_error_m": z - zd,
+            "z_cmd_m": zp,
+            "x_error_m": x - xp,
+            "z_error_m": z - zp,
+            "x_ref_m": xd,
+            "z_ref_m": zd,
             "cross_track_m": y,
             "pitch_rad": pitch,
             "pitch_cmd_rad": pitch_cmd,
