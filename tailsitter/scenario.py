@@ -61,7 +61,7 @@ The schema, table by table (every key optional unless marked required)::
     [controller.trajectory]        # Eq. 42's gains and the 6-DOF policy's additions
     generator = "point_mass"       # or "strip_model": the plant's own loads (aero = "full")
     kp_per_s2 = 1.44, kd_per_s = 2.4, pitch_gain_per_s = 10.0 (point-mass plant only)
-    closing_speed_limit_m_s, hover_kp_per_s2, hover_kd_per_s, pitch_rate_limit_rad_s
+    closing_speed_limit_m_s, hover_kp_per_s2, hover_kd_per_s, hover_ki_per_s3, pitch_rate_limit_rad_s
     attitude_integral_per_s = [0.5, 0.5, 0.5]   # per axis, times k1, per second
     [controller.transitions]       # the strip model's flight regimes (TransitionManeuvers)
     wing_speed_m_s = 9.0, alpha_limit_rad = 0.157, rejoin_s = 120.0, ...
@@ -171,11 +171,12 @@ class TrajectoryDesign:
     flight regimes of ``[controller.transitions]`` (needs ``simulation.aero = "full"``).
     ``kp``, ``kd``: Eq. 42's error dynamics (wing-borne, for the strip model);
     ``feedback_limit_m_s2`` and ``closing_speed_limit_m_s``: the clips on them (none by
-    default); ``hover_kp_per_s2``, ``hover_kd_per_s``: the strip model's nose-up gains
-    (default: kp, kd); ``pitch_rate_limit_rad_s``: the pitch command's slew outside the
-    manoeuvres; ``pitch_gain_per_s``: Eq. 31's ``a`` of the point-mass plant; the lateral
-    (cross-track) hold; the attitude loop's integral gain per axis (roll, pitch, yaw), as a
-    fraction of k1 per second.
+    default); ``hover_kp_per_s2``, ``hover_kd_per_s``, ``hover_ki_per_s3``: the strip
+    model's nose-up gains (default: kp, kd, no integral; ki below kp kd);
+    ``pitch_rate_limit_rad_s``: the pitch command's slew outside the manoeuvres;
+    ``pitch_gain_per_s``: Eq. 31's ``a`` of the point-mass plant; the lateral (cross-track)
+    hold; the attitude loop's integral gain per axis (roll, pitch, yaw), as a fraction of k1
+    per second.
     """
 
     generator: Literal["point_mass", "strip_model"] = "point_mass"
@@ -185,12 +186,26 @@ class TrajectoryDesign:
     closing_speed_limit_m_s: float | None = schema.spec(None, gt=0.0)
     hover_kp_per_s2: float | None = schema.spec(None, gt=0.0)
     hover_kd_per_s: float | None = schema.spec(None, gt=0.0)
+    hover_ki_per_s3: float = schema.spec(0.0, ge=0.0)
     pitch_rate_limit_rad_s: float | None = schema.spec(None, gt=0.0)
     pitch_gain_per_s: float = schema.spec(10.0, gt=0.0, le=1000.0)
     lateral_natural_frequency_rad_s: float = schema.spec(0.8, gt=0.0, le=5.0)
     lateral_damping_ratio: float = schema.spec(0.9, gt=0.0, le=5.0)
     bank_limit_deg: float = schema.spec(20.0, gt=0.0, lt=90.0)
     attitude_integral_per_s: tuple[float, float, float] = schema.spec((0.5, 0.5, 0.5), ge=0.0, le=20.0)
+
+    def __post_init__(self) -> None:
+        kp, kd = self.hover_gains()
+        if not self.hover_ki_per_s3 < kp * kd:
+            raise FieldError(
+                "hover_ki_per_s3", f"expected less than hover kp * kd = {kp * kd:.4g} (Routh-Hurwitz)"
+            )
+
+    def hover_gains(self) -> tuple[float, float]:
+        """The nose-up kp (1/s^2) and kd (1/s): given, or the wing-borne ones."""
+        kp = self.kp_per_s2 if self.hover_kp_per_s2 is None else self.hover_kp_per_s2
+        kd = self.kd_per_s if self.hover_kd_per_s is None else self.hover_kd_per_s
+        return kp, kd
 
 
 @dataclasses.dataclass(frozen=True)

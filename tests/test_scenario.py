@@ -186,6 +186,12 @@ def test_strip_model_generator_needs_the_full_aerodynamics(tmp_path: Path) -> No
     path = _edited(tmp_path, 'aero = "full"', 'aero = "hover"', source)
     with pytest.raises(InputError, match=r"controller\.trajectory\.generator: .*aero = \"full\""):
         load_scenario(path)
+    path = _edited(tmp_path, "hover_ki_per_s3 = 0.1", "hover_ki_per_s3 = 1.1", source)
+    # kp kd = 0.64 * 1.6 = 1.024: the third-order error dynamics' Routh-Hurwitz bound.
+    with pytest.raises(
+        InputError, match=r"controller\.trajectory\.hover_ki_per_s3: expected less than .* 1\.024"
+    ):
+        load_scenario(path)
     path = _edited(tmp_path, "rejoin_s = 120.0", "rejoin_s = -1.0", source)
     with pytest.raises(InputError, match=r"controller\.transitions\.rejoin_s: expected a number > 0"):
         load_scenario(path)

@@ -241,5 +241,11 @@ def test_feedback_terms_by_hand(model: PointMass) -> None:
 def test_gains_and_model_are_validated(pogo: VehicleParams) -> None:
     with pytest.raises(ValueError, match="kp and kd must be positive"):
         TrajectoryGains(0.0, 1.0)
+    # s^3 + kd s^2 + kp s + ki is Hurwitz iff ki < kp kd (all positive): 0.64 * 1.6 = 1.024.
+    TrajectoryGains(0.64, 1.6, ki_per_s3=1.02)
+    with pytest.raises(ValueError, match="ki must lie in"):
+        TrajectoryGains(0.64, 1.6, ki_per_s3=1.03)
+    with pytest.raises(ValueError, match="ki must lie in"):
+        TrajectoryGains(0.64, 1.6, ki_per_s3=-0.1)
     with pytest.raises(ValueError, match="mass_kg"):
         PointMass(0.0, 0.2, 1.2, 9.8, SheldahlKlimasSection.from_data())

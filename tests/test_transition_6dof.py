@@ -51,9 +51,12 @@ from tailsitter.aero.segments import SegmentModel, control_moments
 from tailsitter.control.attitude import control_effectiveness
 from tailsitter.control.trajectory import TrajectoryGains, plane_loads, strip_command, trimmed_loads
 from tailsitter.control.trajectory_policy import MODES, TrajectoryController, figure7_controller
+from tailsitter.params import with_overrides
 from tailsitter.paths import LongitudinalPath, PathSample, figure7_path, rejoin
-from tailsitter.runner import RunResult, run
+from tailsitter.plant.simulator import Simulator
+from tailsitter.runner import RunResult, SafetyMonitor, fly, run
 from tailsitter.scenario import load_scenario
+from tailsitter.state import InitialState
 
 DURATION_S = 350.0  # Fig. 7's time axis
 DEG = math.pi / 180.0
@@ -519,3 +522,57 @@ def test_figure7_controller_flies_figure7_path(pogo: VehicleParams) -> None:
     controller = figure7_controller(pogo, section_curves("naca0012"))
     assert controller.path.segment_spans() == figure7_path().segment_spans()
     assert controller.rate_hz == 100.0
+
+
+# --- model error: the plant 10% lighter than the policy's model ---------------------------
+
+
+@pytest.fixture(scope="module")
+def light_flight(pogo: VehicleParams) -> dict[str, NDArray[np.float64]]:
+    """The tested policy, designed on the nominal Pogo, flying a plant 10% lighter."""
+    light = with_overrides(pogo, {"mass.mass_kg": 0.9 * pogo.mass.mass_kg}, "test")
+    section = section_curves("naca0012")
+    sim = Simulator(light, aero="full", section=section, initial=InitialState())
+    log = fly(sim, figure7_controller(pogo, section), DURATION_S, monitor=SafetyMonitor(sim))
+    columns = {name: log[name].copy() for name in log.names}
+    contact = sim.ground_contact()
+    columns["feet_down"] = np.array([float(contact.feet)])
+    columns["hull_down"] = np.array([float(contact.hull)])
+    return columns
+
+
+def test_a_lighter_plant_still_climbs_on_the_path_and_lands(
+    light_flight: dict[str, NDArray[np.float64]], pogo: VehicleParams
+) -> None:
+    """The nose-up integral (``hover_gains.ki_per_s3``) removes a thrust-to-weight error.
+
+    10% too much thrust for the weight is a 0.1 g / 0.9 = 1.09 m/s^2 standing acceleration;
+    Eq. 42 alone would hold the height ``1.09 / kp = 1.7 m`` above the path and never reach
+    the ground (the landing waits for it). With ki = 0.1 /s^3 the error's slowest poles are
+    -0.25 +- 0.17j rad/s: 30 s after the climb starts it has decayed by exp(-7.5), to the
+    paper's +-0.1 m band, and the vehicle lands standing as the nominal one does.
+    """
+    c = light_flight
+    t = c["time_s"]
+    path = figure7_path()
+    ref = path.sample_arrays(t)
+    assert t[-1] == pytest.approx(DURATION_S, abs=1e-6)  # no crash, no divergence
+    modes = c["mode"].astype(int)
+    sequence = [MODES[m] for i, m in enumerate(modes) if i == 0 or m != modes[i - 1]]
+    assert sequence == ["landed", "vertical", "tip_over", "wing", "pull_up", "vertical", "landed"]
+    _, climb_start, climb_end = path.segment_spans()[1]
+    settled = (t >= climb_start + 30.0) & (t < climb_end)
+    assert float(np.max(np.abs(c["z_m"][settled] - ref["z_m"][settled]))) <= 0.1
+    # Standing at the end, as the nominal flight (same 0.2 m touchdown drift, 0.01 m contact).
+    assert c["feet_down"][0] == 1.0
+    assert c["hull_down"][0] == 0.0
+    assert abs(c["x_m"][-1] - ref["x_m"][-1]) < 0.2
+    assert abs(c["z_m"][-1] - ref["z_m"][-1]) < 0.01
+    assert c["pitch_rad"][-1] == pytest.approx(math.pi / 2, abs=1 * DEG)
+    # What it made up for: settled in the steady climb, the thrust is the plant's weight plus
+    # the same slipstream drag, so the integral's force is the weight the model has too much,
+    # (m_model - m_plant) g, or 0.1 g per unit model mass. 2%: exp(-0.25 * 80 s) settled, and
+    # the drag of the 0.4 m/s climb, which the generator models at the same thrust.
+    at_top = int(np.searchsorted(t, climb_end - 1.0))
+    g = pogo.environment.gravity_m_s2
+    assert c["integral_accel_z_m_s2"][at_top] == pytest.approx(0.1 * g, rel=0.02)

@@ -87,11 +87,9 @@ def _trajectory(scenario: Scenario, params: VehicleParams) -> Policy:
     gains = trajectory_gains(scenario)
     strip = t.generator == "strip_model"
     hover_gains = None
-    if strip and (t.hover_kp_per_s2 is not None or t.hover_kd_per_s is not None):
-        hover_gains = TrajectoryGains(
-            gains.kp_per_s2 if t.hover_kp_per_s2 is None else t.hover_kp_per_s2,
-            gains.kd_per_s if t.hover_kd_per_s is None else t.hover_kd_per_s,
-        )
+    if strip:
+        kp, kd = t.hover_gains()
+        hover_gains = TrajectoryGains(kp, kd, ki_per_s3=t.hover_ki_per_s3)
     ki = tuple(fraction * k for fraction, k in zip(t.attitude_integral_per_s, attitude.k1, strict=True))
     return TrajectoryController(
         params,

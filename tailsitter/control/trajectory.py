@@ -92,12 +92,20 @@ class TrajectoryGains:
     feedback as ``kd (e' + (kp / kd) e)`` and clips the second term, the speed at which a
     position error is closed: a large error is then made up at that speed, not by a large
     acceleration (a saturated PD, the same law for small errors).
+
+    ``ki_per_s3`` (an addition, zero by default) is integral action: with ``E`` the integral
+    of the error, ``E''' + kd E'' + kp E' + ki E = 0``, stable for ``0 <= ki < kp kd``
+    (Routh-Hurwitz). The functions here keep no state: the policy that owns the integral
+    passes ``m ki E`` to :func:`strip_command` as a known force (the 6-DOF policy does so nose
+    up, where a thrust or mass error would otherwise leave a steady height error
+    ``delta_a / kp`` and keep a light vehicle off the ground).
     """
 
     kp_per_s2: float
     kd_per_s: float
     feedback_limit_m_s2: float = math.inf
     closing_speed_limit_m_s: float = math.inf
+    ki_per_s3: float = 0.0
 
     def __post_init__(self) -> None:
         # Eq. 42 is stable for kp > 0, kd > 0 (Routh-Hurwitz for a second-order system).
@@ -107,6 +115,8 @@ class TrajectoryGains:
             raise ValueError(f"the feedback limit must be positive, got {self.feedback_limit_m_s2}")
         if not self.closing_speed_limit_m_s > 0.0:
             raise ValueError(f"the closing speed limit must be positive, got {self.closing_speed_limit_m_s}")
+        if not 0.0 <= self.ki_per_s3 < self.kp_per_s2 * self.kd_per_s:
+            raise ValueError(f"ki must lie in [0, kp kd) for stability, got {self.ki_per_s3}")
 
 
 @dataclasses.dataclass(frozen=True, slots=True)

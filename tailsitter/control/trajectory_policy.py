@@ -59,6 +59,7 @@ class LateralGains:
 
 HOVER_PITCH_RAD = 0.5 * math.pi  # nose up
 REST_SPEED_M_S = 0.05  # a path slower than this along x has come to rest
+INTEGRAL_LIMIT_M_S2 = 2.0  # the nose-up integral's authority per axis (as the altitude PID's)
 
 # The flight regimes of the 6-DOF policy (:class:`TransitionManeuvers`); telemetry ``mode`` is
 # the index in this tuple.
@@ -223,6 +224,7 @@ class TrajectoryController:
         self._stop_x: float | None = None
         self._hold: tuple[float, float] | None = None
         self._rejoin: tuple[tuple[float, float], float] | None = None
+        self._error_integral = (0.0, 0.0)  # nose up: the integral of (x, z) - reference, m s
         self._telemetry: dict[str, float] = {}
 
     def telemetry(self) -> Mapping[str, float]:
@@ -390,6 +392,7 @@ class TrajectoryController:
         speed = math.hypot(x_dot, z_dot)
         gamma = math.atan2(z_dot, x_dot)
         self._next_mode(time_s, position, speed)
+        known = self._nose_up_integral(position, reference)
         # The attitude loop's inputs: the moment and control power at the measured state.
         left, right, rudder = state.elevon_left_rad, state.elevon_right_rad, state.rudder_rad
         moments, b, _ = control_moments(
@@ -449,6 +452,7 @@ class TrajectoryController:
                 first_step_rad=max(2.0 * abs(self._last_step), 1e-3),
                 pitch_bounds_rad=bounds,
                 forward_accel_floor_m_s2=floor,
+                known_force_n=known,
             )
             self._last_step = strip.pitch_command_rad - self._pitch_guess
             pitch_root, thrust = strip.pitch_command_rad, strip.thrust_n
@@ -469,6 +473,8 @@ class TrajectoryController:
         )
         extra = {
             "mode": float(MODES.index(self._mode)),
+            "integral_accel_x_m_s2": known[0] / m,
+            "integral_accel_z_m_s2": known[1] / m,
             "elevator_trim_rad": trim,
             "pitching_moment_n_m": moment,
             "consistent": float(consistent),
@@ -478,6 +484,28 @@ class TrajectoryController:
             "effectiveness_r": b[2],
         }
         return pitch_root, thrust_cmd, scales, feedforward, extra
+
+    def _nose_up_integral(self, position: tuple[float, float], reference: PathSample) -> tuple[float, float]:
+        """The nose-up position loop's integral action as a force, N (``hover_gains.ki_per_s3``).
+
+        Integrates the error to the working reference at the control period, nose up only
+        (reset in every other regime, like the attitude integral: one regime's bias is not
+        another's), each axis's acceleration capped at :data:`INTEGRAL_LIMIT_M_S2`. The force
+        ``m ki E`` goes to :func:`strip_command` as known, so that thrust and pitch make it up.
+        """
+        ki = self.hover_gains.ki_per_s3
+        if self._mode != "vertical" or ki == 0.0:
+            self._error_integral = (0.0, 0.0)
+            return (0.0, 0.0)
+        cap = INTEGRAL_LIMIT_M_S2 / ki
+        dt = 1.0 / self._rate_hz
+        (x, z), (xd, zd) = position, reference.position_m
+        ix, iz = self._error_integral
+        ix = min(max(ix + (x - xd) * dt, -cap), cap)
+        iz = min(max(iz + (z - zd) * dt, -cap), cap)
+        self._error_integral = (ix, iz)
+        m = self.model.mass_kg
+        return (m * ki * ix, m * ki * iz)
 
     def _trimmable(self, start_rad: float, target_rad: float, x_dot: float, z_dot: float) -> float:
         """The pitch nearest ``target_rad`` on the way from ``start_rad`` that the elevons trim
@@ -533,7 +561,9 @@ def figure7_controller(
       loop non-minimum phase: tilting by theta'' takes a moment whose elevon force pushes the
       vehicle by ``eps theta''`` the other way, ``eps = (13 N per N m) I / m = 0.65 m``,
       a right-half-plane zero at ``sqrt(g / eps) = 3.9 rad/s`` that bounds the velocity loop
-      (kd) to well below it; at 2.4 /s the descent settled into a 2 Hz limit cycle.
+      (kd) to well below it; at 2.4 /s the descent settled into a 2 Hz limit cycle. Integral
+      action ki = 0.1 /s^3 (error poles -1.10, -0.25 +- 0.17j rad/s): without it a plant 10%
+      lighter than the model hovers 1.7 m above the path and never lands.
     - Pitch command rate at most 1.5 rad/s outside the manoeuvres (the attitude loop follows it
       with 0.16 s of lag, fed forward); lateral hold at 0.8 rad/s, damping 0.9, bank or tilt at
       most 20 deg.
@@ -552,7 +582,7 @@ def figure7_controller(
         heading_rad=heading_rad,
         rate_hz=rate_hz,
         aero=SegmentModel.from_vehicle(params, section),
-        hover_gains=TrajectoryGains(kp_per_s2=0.64, kd_per_s=1.6),
+        hover_gains=TrajectoryGains(kp_per_s2=0.64, kd_per_s=1.6, ki_per_s3=0.1),
         transitions=TransitionManeuvers(),
         pitch_rate_limit_rad_s=1.5,
         attitude_ki=(0.0, 0.5 * attitude.k1[1], 0.0),
