@@ -26,7 +26,7 @@ from tailsitter.state import Command, InitialState
 STEPS = 45_000  # 45 s at 1 kHz
 
 
-def _trim(p: VehicleParams) -> tuple[Command, InitialState, float]:
+def hover_trim(p: VehicleParams) -> tuple[Command, InitialState, float]:
     throttle = math.sqrt(p.weight_n / p.max_thrust_n)
     omega = throttle * p.propeller.max_speed_rad_s
     _, base = hover_wrench(p, omega, 0.0, 0.0, 0.0)
@@ -67,7 +67,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     params = load_vehicle("pogo")
-    command, initial, prop_torque = _trim(params)
+    command, initial, prop_torque = hover_trim(params)
 
     def fresh(aero: str) -> Simulator:
         sim = Simulator(params, aero=aero, initial=initial)  # type: ignore[arg-type]

@@ -1,0 +1,96 @@
+"""Cost of the full-envelope aerodynamics and of the 6-DOF trajectory policy, against bare MuJoCo.
+
+Where the time of a ``fig7_transition_6dof`` run goes: the strip model evaluated by the
+``mjcb_control`` callback at every physics step (1 kHz), and the trajectory policy
+(:func:`~tailsitter.control.trajectory_policy.figure7_controller`: the strip model again,
+inside its root search, and the control moments) at every control tick (100 Hz), shown per
+physics step. All figures are from one run, best of ``--repeats``, as ratios against a bare
+``mj_step`` measured in the same run.
+
+    python benchmarks/bench_full_envelope.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import time
+
+import mujoco
+from bench_hover_callback import STEPS, hover_trim
+
+from tailsitter import load_vehicle
+from tailsitter.aero.sections import section_curves
+from tailsitter.control.trajectory_policy import figure7_controller
+from tailsitter.plant.mjcb import installed
+from tailsitter.plant.simulator import Simulator
+from tailsitter.runner import fly
+
+TICKS = 2_000  # policy evaluations timed
+RESTORE_EVERY = 500  # physics steps between restores of the trimmed state (0.5 s)
+
+
+def _mj_step(sim: Simulator, with_callback: bool) -> float:
+    """Seconds per physics step, one mj_step call per step from Python.
+
+    The state goes back to the trimmed hover every ``RESTORE_EVERY`` steps: uncontrolled, the
+    vehicle would drift off the trim (and, the bare one, fall into ground contacts, which
+    cost more), and the two runs would not time the same physics.
+    """
+    m, d = sim.model, sim.data
+    qpos, qvel, act = d.qpos.copy(), d.qvel.copy(), d.act.copy()
+    elapsed = 0.0
+    callback = sim._callback
+    assert callback is not None or not with_callback
+    with installed(callback) if with_callback and callback is not None else contextlib.nullcontext():
+        for _ in range(STEPS // RESTORE_EVERY):
+            d.qpos[:], d.qvel[:], d.act[:] = qpos, qvel, act
+            start = time.perf_counter()
+            for _ in range(RESTORE_EVERY):
+                mujoco.mj_step(m, d)
+            elapsed += time.perf_counter() - start
+    return elapsed / (STEPS // RESTORE_EVERY * RESTORE_EVERY)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    params = load_vehicle("pogo")
+    section = section_curves("naca0012")
+    command, initial, _ = hover_trim(params)
+
+    def fresh(aero: str) -> Simulator:
+        sim = Simulator(params, aero=aero, section=section, initial=initial)  # type: ignore[arg-type]
+        sim.step(command, 1)
+        return sim
+
+    bare = min(_mj_step(fresh("none"), False) for _ in range(args.repeats))
+    full = min(_mj_step(fresh("full"), True) for _ in range(args.repeats))
+    # The policy in the 10 m/s cruise of the Fig. 7 path: fly there, then time act() alone.
+    sim = fresh("full")
+    cruise = Simulator(params, aero="full", section=section)
+    policy = figure7_controller(params, section)
+    fly(cruise, policy, 140.0)
+    state = cruise.state()
+    per_tick = []
+    for _ in range(args.repeats):
+        start = time.perf_counter()
+        for _ in range(TICKS):
+            policy.act(state.time_s, state)
+        per_tick.append((time.perf_counter() - start) / TICKS)
+    substeps = round(1.0 / (policy.rate_hz * sim.timestep_s))
+    act = min(per_tick) / substeps
+    print(f"mujoco {mujoco.__version__}, 1 kHz physics, 100 Hz policy, best of {args.repeats}")
+    rows = (
+        ("bare mj_step (no callback)", bare),
+        ("mj_step + full-envelope callback", full),
+        ("trajectory policy, per physics step", act),
+        ("fig7_transition_6dof step (sum)", full + act),
+    )
+    for label, seconds in rows:
+        print(f"  {label:38s} {seconds * 1e6:8.2f} us/step   {seconds / bare:6.1f} x bare")
+
+
+if __name__ == "__main__":
+    main()
