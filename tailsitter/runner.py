@@ -180,10 +180,12 @@ def _commanded_path(scenario: Scenario, origin_ned: tuple[float, float, float]) 
     return None
 
 
-def _segment_ends(scenario: Scenario) -> tuple[float, ...]:
+def _segments(scenario: Scenario) -> tuple[tuple[str, float], ...]:
+    """(name, end time) of each path segment, or of each leg between hover waypoints."""
     if scenario.reference.segments:
-        return tuple(end for _, _, end in scenario.reference.path().segment_spans())
-    return tuple(w.time_s for w in scenario.reference.waypoints[1:])
+        return tuple((kind, end) for kind, _, end in scenario.reference.path().segment_spans())
+    waypoints = scenario.reference.waypoints
+    return tuple((f"to waypoint {i}", w.time_s) for i, w in enumerate(waypoints[1:], start=1))
 
 
 @dataclasses.dataclass
@@ -238,7 +240,7 @@ def run(
         "rows": len(flown.columns["time_s"]),
         "wall_time_s": flown.wall_s,
         "real_time_factor": flown.simulated_s / flown.wall_s if flown.wall_s > 0 else math.inf,
-        "tracking": summary.tracking_metrics(flown.columns, _segment_ends(scenario)),
+        "tracking": summary.tracking_metrics(flown.columns, _segments(scenario)),
     }
     if out_dir is not None:
         result["outputs"] = _write_outputs(scenario, out_dir, flown, csv, plot, writer is not None)

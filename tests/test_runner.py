@@ -181,7 +181,8 @@ def test_fig7_longitudinal_scenario(tmp_path: Path) -> None:
     tracking = result.summary["tracking"]
     assert tracking["x_error_m"]["max"] <= 0.1
     assert tracking["z_error_m"]["max"] <= 0.1
-    assert len(tracking["segments"]) == 9  # one per path segment
+    assert len(tracking["segments"]) == 9  # one per path segment, named by its kind
+    assert [row["name"] for row in tracking["segments"]][:4] == ["hover", "climb", "transition", "level"]
     for name in ("recording.rrd", "timeseries.csv", "summary.json", "figure.png", "figure_thrust_detail.png"):
         assert (tmp_path / name).is_file(), name
     rrd = str(tmp_path / "recording.rrd")

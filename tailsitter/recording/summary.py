@@ -29,13 +29,14 @@ def _stats(error: NDArray[np.float64]) -> dict[str, float]:
 
 
 def tracking_metrics(
-    columns: Mapping[str, NDArray[np.float64]], segment_ends_s: tuple[float, ...] = ()
+    columns: Mapping[str, NDArray[np.float64]], segments: tuple[tuple[str, float], ...] = ()
 ) -> dict[str, Any]:
     """RMS, max and final tracking errors over the run and per segment.
 
     Position error: the distance between the vehicle and the reference, m (when the log has
     the commanded position). Attitude error: the angle of the error quaternion, deg (when it
-    has eta_eps4). A segment runs from one end time to the next (the first from t = 0).
+    has eta_eps4). ``segments`` are (name, end time, s); a segment runs from the previous
+    one's end (the first from t = 0).
     """
     time = columns["time_s"]
     errors: dict[str, NDArray[np.float64]] = {}
@@ -50,17 +51,17 @@ def tracking_metrics(
         if name in columns:
             errors[name] = columns[name]
     metrics: dict[str, Any] = {name: _stats(e) for name, e in errors.items()}
-    if segment_ends_s and errors:
-        segments = []
+    if segments and errors:
+        rows = []
         start = 0.0
-        for i, end in enumerate(segment_ends_s):
+        for i, (label, end) in enumerate(segments):
             inside = (time >= start) & (time <= end) if i else (time <= end)
             if np.any(inside):
-                row: dict[str, Any] = {"index": i, "start_s": start, "end_s": end}
+                row: dict[str, Any] = {"index": i, "name": label, "start_s": start, "end_s": end}
                 row.update({name: _stats(e[inside]) for name, e in errors.items()})
-                segments.append(row)
+                rows.append(row)
             start = end
-        metrics["segments"] = segments
+        metrics["segments"] = rows
     return metrics
 
 
