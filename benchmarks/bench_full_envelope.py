@@ -3,9 +3,10 @@
 Where the time of a ``fig7_transition_6dof`` run goes: the strip model evaluated by the
 ``mjcb_control`` callback at every physics step (1 kHz), and the trajectory policy
 (:func:`~tailsitter.control.trajectory_policy.figure7_controller`: the strip model again,
-inside its root search, and the control moments) at every control tick (100 Hz), shown per
-physics step. All figures are from one run, best of ``--repeats``, as ratios against a bare
-``mj_step`` measured in the same run.
+inside its root search, and the control moments) at every control tick (100 Hz), timed in
+flight over the climb, tip-over and cruise, and shown per physics step. All figures are
+from one run, best of ``--repeats``, as ratios against a bare ``mj_step`` measured in the
+same run.
 
     python benchmarks/bench_full_envelope.py
 """
@@ -15,18 +16,20 @@ from __future__ import annotations
 import argparse
 import contextlib
 import time
+from collections.abc import Mapping
 
 import mujoco
 from bench_hover_callback import STEPS, hover_trim
 
 from tailsitter import load_vehicle
 from tailsitter.aero.sections import section_curves
-from tailsitter.control.trajectory_policy import figure7_controller
+from tailsitter.control.trajectory_policy import TrajectoryController, figure7_controller
 from tailsitter.plant.mjcb import installed
 from tailsitter.plant.simulator import Simulator
 from tailsitter.runner import fly
+from tailsitter.state import Command, VehicleState
 
-TICKS = 2_000  # policy evaluations timed
+FLIGHT_S = 140.0  # the policy is timed over this much of the Fig. 7 flight
 RESTORE_EVERY = 500  # physics steps between restores of the trimmed state (0.5 s)
 
 
@@ -52,6 +55,32 @@ def _mj_step(sim: Simulator, with_callback: bool) -> float:
     return elapsed / (STEPS // RESTORE_EVERY * RESTORE_EVERY)
 
 
+class _TimedPolicy:
+    """A policy's act() with its wall time summed (the rest passes through)."""
+
+    def __init__(self, policy: TrajectoryController):
+        self.policy = policy
+        self.seconds = 0.0
+        self.calls = 0
+
+    @property
+    def rate_hz(self) -> float:
+        return self.policy.rate_hz
+
+    def reset(self) -> None:
+        self.policy.reset()
+
+    def telemetry(self) -> Mapping[str, float]:
+        return self.policy.telemetry()
+
+    def act(self, time_s: float, state: VehicleState) -> Command:
+        start = time.perf_counter()
+        command = self.policy.act(time_s, state)
+        self.seconds += time.perf_counter() - start
+        self.calls += 1
+        return command
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -67,19 +96,15 @@ def main() -> None:
 
     bare = min(_mj_step(fresh("none"), False) for _ in range(args.repeats))
     full = min(_mj_step(fresh("full"), True) for _ in range(args.repeats))
-    # The policy in the 10 m/s cruise of the Fig. 7 path: fly there, then time act() alone.
-    sim = fresh("full")
-    cruise = Simulator(params, aero="full", section=section)
-    policy = figure7_controller(params, section)
-    fly(cruise, policy, 140.0)
-    state = cruise.state()
+    # The policy as it flies: act() timed inside the first 140 s of the Fig. 7 flight (climb,
+    # tip-over, cruise), where each tick's root search starts from the last tick's root.
     per_tick = []
     for _ in range(args.repeats):
-        start = time.perf_counter()
-        for _ in range(TICKS):
-            policy.act(state.time_s, state)
-        per_tick.append((time.perf_counter() - start) / TICKS)
-    substeps = round(1.0 / (policy.rate_hz * sim.timestep_s))
+        timed = _TimedPolicy(figure7_controller(params, section))
+        flight = Simulator(params, aero="full", section=section)
+        fly(flight, timed, FLIGHT_S)
+        per_tick.append(timed.seconds / timed.calls)
+        substeps = round(1.0 / (timed.rate_hz * flight.timestep_s))
     act = min(per_tick) / substeps
     print(f"mujoco {mujoco.__version__}, 1 kHz physics, 100 Hz policy, best of {args.repeats}")
     rows = (

@@ -273,6 +273,17 @@ class Scenario:
                 '"strip_model" inverts the full-envelope loads; needs simulation.aero = "full" '
                 'and plant = "mujoco"',
             )
+        if strip and any(self.simulation.wind_ned_m_s):
+            raise FieldError(
+                "simulation.wind_ned_m_s",
+                '"strip_model" inverts the loads in still air; fly it without wind for now',
+            )
+        t = self.controller.trajectory
+        if self.controller.kind == "trajectory" and not strip:
+            nose_up = (t.hover_kp_per_s2, t.hover_kd_per_s) != (None, None) or t.hover_ki_per_s3 != 0.0
+            if nose_up or self.controller.transitions != DEFAULT_TRANSITIONS:
+                key = "controller.trajectory.hover_*" if nose_up else "controller.transitions"
+                raise FieldError(key, 'used by generator = "strip_model" only')
         needs_path = self.controller.kind == "trajectory" or self.simulation.plant == "longitudinal"
         if needs_path and not self.reference.segments:
             raise FieldError("reference.segments", "a trajectory needs at least one path segment")

@@ -186,6 +186,12 @@ def test_strip_model_generator_needs_the_full_aerodynamics(tmp_path: Path) -> No
     path = _edited(tmp_path, 'aero = "full"', 'aero = "hover"', source)
     with pytest.raises(InputError, match=r"controller\.trajectory\.generator: .*aero = \"full\""):
         load_scenario(path)
+    path = _edited(tmp_path, "wind_ned_m_s = [0.0, 0.0, 0.0]", "wind_ned_m_s = [2.0, 0.0, 0.0]", source)
+    with pytest.raises(InputError, match=r"simulation\.wind_ned_m_s: .*still air"):
+        load_scenario(path)
+    path = _edited(tmp_path, 'generator = "strip_model"', 'generator = "point_mass"', source)
+    with pytest.raises(InputError, match=r"controller\.trajectory\.hover_\*: used by .*strip_model"):
+        load_scenario(path)
     path = _edited(tmp_path, "hover_ki_per_s3 = 0.1", "hover_ki_per_s3 = 1.1", source)
     # kp kd = 0.64 * 1.6 = 1.024: the third-order error dynamics' Routh-Hurwitz bound.
     with pytest.raises(

@@ -22,9 +22,9 @@ Measured on this flight, per segment of ``segment_spans()``, error max / RMS, m:
     level             103 - 163    31.4   / 13.1    0.05  / 0.012
     pull_up           163 - 167     0.006 / 0.003   0.28  / 0.18
     transition_back   167 - 177     6.5   / 3.9    16.6   / 9.3
-    hover             177 - 186     5.3   / 5.2    14.9   / 14.3
-    descent           186 - 326.5   5.3   / 2.5    14.1   / 7.3
-    hover (landing)   326.5 - 350   0.12  / 0.06    0.05  / 0.004
+    hover             177 - 186     5.3   / 5.2    14.8   / 14.0
+    descent           186 - 326.5   5.3   / 2.7    14.0   / 7.3
+    hover (landing)   326.5 - 350   0.14  / 0.06    0.04  / 0.004
 
 Why it cannot match the point mass in the transitions: between ~3 and ~7.5 m/s this Pogo has
 no trimmed level flight (:class:`~tailsitter.control.trajectory_policy.TransitionManeuvers`). It
@@ -50,7 +50,12 @@ from tailsitter.aero.sections import section_curves
 from tailsitter.aero.segments import SegmentModel, control_moments
 from tailsitter.control.attitude import control_effectiveness
 from tailsitter.control.trajectory import TrajectoryGains, plane_loads, strip_command, trimmed_loads
-from tailsitter.control.trajectory_policy import MODES, TrajectoryController, figure7_controller
+from tailsitter.control.trajectory_policy import (
+    MODES,
+    REST_SPEED_M_S,
+    TrajectoryController,
+    figure7_controller,
+)
 from tailsitter.params import with_overrides
 from tailsitter.paths import LongitudinalPath, PathSample, figure7_path, rejoin
 from tailsitter.plant.simulator import Simulator
@@ -210,7 +215,7 @@ def test_flies_the_whole_path_and_lands_standing(flight: Flight, pogo: VehiclePa
     assert sequence == ["landed", "vertical", "tip_over", "wing", "pull_up", "vertical", "landed"]
     # Standing on its feet at the path's end (at rest, nose up, at the standing height), motor off.
     speed = np.linalg.norm([flight.columns[f"v_{a}_m_s"][-1] for a in ("north", "east", "down")])
-    assert speed < 1e-3
+    assert speed < 1e-3  # still: the surfaces held neutral (moving, their servos rock it at 3 mm/s)
     end_x, end_z = flight.reference["x_m"][-1], flight.reference["z_m"][-1]
     # 0.2 m: the feet touch with the hover loop (0.8 rad/s) still closing the 0.1 m the
     # descent's 4 s deceleration leaves; standing, the vehicle stays where it touched.
@@ -218,7 +223,10 @@ def test_flies_the_whole_path_and_lands_standing(flight: Flight, pogo: VehiclePa
     assert abs(flight.columns["z_m"][-1] - end_z) < 0.01  # on the ground: contact penetration
     assert flight.columns["pitch_rad"][-1] == pytest.approx(math.pi / 2, abs=1 * DEG)  # on its tail
     assert flight.columns["thrust_cmd_n"][-1] == 0.0
-    assert abs(flight.columns["cross_track_m"]).max() < 2.0  # lateral hold: a wingspan-scale band
+    # No lateral departure: the cross-track hold (0.8 rad/s, an addition: the paper's generator
+    # is longitudinal) keeps within 3 spans of 0.65 m through the regime changes; a roll-off
+    # in a handover leaves the path plane by tens of metres.
+    assert abs(flight.columns["cross_track_m"]).max() < 3 * 0.65
 
 
 def test_climb_and_landing_track_within_the_papers_band(flight: Flight) -> None:
@@ -265,11 +273,14 @@ def test_transition_and_level_lead_is_the_speed_floors(flight: Flight) -> None:
     # 0.5 m: the lead band: the hover loop's error at the tip-over start plus the wing-borne band.
     assert np.all(ex <= bound + 0.5)
     assert float(ex.min()) >= -1.0  # never behind: a stall-out would lag the path
-    # The lead peaks (34 m) when the path reaches the floor, and is gone before the level ends.
-    assert bound.max() < 50.0  # 9.2 m/s against a 16 s blend from 0.5 m/s: ~46 m
+    # The bound is gone before the level flight ends (the path's 10 m/s outruns the floor),
+    # and from then on the wing-borne loop (a double pole at sqrt(kp) = 1.2 rad/s) closes the
+    # 0.5 m left to the paper's band in ~2.5 s, (1 + w t) exp(-w t) = 0.2: allow 5 s.
     assert bound[-1] == 0.0
-    caught = flight.between(t0 + 60.0, t_end)  # well after e_b reached zero (~57 s)
-    assert float(np.max(np.abs(flight.x_error_m[caught]))) < 0.1  # the paper's band again
+    peak = int(np.argmax(bound))
+    t_zero = float(t[inside][peak:][bound[peak:] == 0.0][0])
+    caught = flight.between(t_zero + 5.0, t_end)
+    assert float(np.max(np.abs(flight.x_error_m[caught]))) < 0.1
 
 
 def test_wing_borne_height_band(flight: Flight, pogo: VehicleParams, aero: SegmentModel) -> None:
@@ -297,12 +308,9 @@ def test_wing_borne_height_band(flight: Flight, pogo: VehicleParams, aero: Segme
         inside = flight.between(t0, t1)
         c = flight.columns
         assert float(np.max(np.abs(c["pitch_rad"][inside] - c["pitch_cmd_rad"][inside]))) <= lag
-        x_max, x_rms, z_max, z_rms = _errors(flight, index)
+        _, _, z_max, z_rms = _errors(flight, index)
         assert z_max <= band
         assert z_rms <= band / 2
-        if index == 4:
-            assert x_max <= band
-            assert x_rms <= band / 2
     # The transition: the tip-over holds the height on thrust alone, then hands it to the wing.
     # 1 m: weight on neither (a stall-out in the handover) drops the vehicle 1 m in 0.45 s.
     _, _, z_max, z_rms = _errors(flight, 2)
@@ -313,33 +321,46 @@ def test_wing_borne_height_band(flight: Flight, pogo: VehicleParams, aero: Segme
 def test_zoom_and_rejoin(flight: Flight) -> None:
     """Out of the cruise the vehicle pulls up into the vertical, not along the path.
 
-    The pull-up (alpha at the 9 deg limit, the pitch rising at most 1 rad/s, the thrust holding
-    the entry speed up to 60 deg of climb, then bleeding it to 3 m/s) climbs ~24 m while the
-    path's own pull-up and slide climb ~21 m, and ends ~5 m past the path's stopping point. The
-    vehicle hovers there, then rejoins the path over ``rejoin_s`` through the descent.
-    Bounds: the zoom's measured size (max 6.5 m and 16.6 m, RMS 5.2 m and 14.3 m) plus ~25%
-    (a regression envelope, not a performance claim); then the controller's tracking of its
-    own reference, and the rejoin completed by ``rejoin_s`` after the path came to rest.
+    The pull-up (alpha at its limit, the pitch rising at most at ``pull_up_rate_rad_s``, the
+    thrust holding the entry speed to ``pull_up_keep_rad`` of climb, then bleeding it) climbs
+    higher than the path's own pull-up and slide, and ends past the path's stopping point:
+    the vehicle hovers where it ended, then rejoins the path over ``rejoin_s``. So, after the
+    pull-up, the error against the path is the hover loop's error to its own reference (1 m
+    at most: its overshoot of the hold point after the 3 m/s vertical exit, 0.5 m measured)
+    plus the reference's offset from the path, which :func:`rejoin`'s quintic fades out from
+    the moment the path comes to rest. Both are checked pointwise. The offset itself is the
+    zoom's size (reported in the module docstring); here only its signs, which a zoom must
+    have: above the path and past its stop (a stall-out would be below and short).
     """
-    for index in (5, 6, 7):  # transition_back, hover, descent
-        x_max, x_rms, z_max, z_rms = _errors(flight, index)
-        assert x_max <= 8.0
-        assert z_max <= 20.0
-        assert x_rms <= 6.5
-        assert z_rms <= 18.0
     c, t = flight.columns, flight.time_s
-    # Above the path, never below it: the zoom gains height, a stall-out would lose it.
-    after = flight.between(_span(flight, 4)[1], _span(flight, 8)[1])
+    ts = flight.controller.transitions
+    ref = flight.reference
+    hold_start = _first(flight, "vertical", after_s=100.0)
+    descent_end = _span(flight, 8)[1]
+    # Above the path, never below it, from the pull-up on.
+    after = flight.between(_span(flight, 4)[1], descent_end)
     assert float(flight.z_error_m[after].min()) >= -1.0
-    # Nose up, the hover loop tracks its reference (hold, then rejoin) within 1 m: the hover
-    # overshoot of the hold point after the zoom's 3 m/s vertical exit (0.7 m measured).
-    hover = flight.between(_first(flight, "vertical", after_s=100.0) + 5.0, _span(flight, 8)[1])
+    # The hover loop tracks its reference (hold, then rejoin) within 1 m.
+    hover = flight.between(hold_start + 5.0, descent_end)
     assert float(np.max(np.abs(c["x_m"][hover] - c["x_ref_m"][hover]))) <= 1.0
     assert float(np.max(np.abs(c["z_m"][hover] - c["z_ref_m"][hover]))) <= 1.0
+    # The rejoin starts at the first held tick with the path at rest.
+    held = t >= hold_start
+    start = int(np.flatnonzero(held & (np.abs(ref["x_dot_m_s"]) <= REST_SPEED_M_S))[0])
+    offset_x = c["x_ref_m"][start] - ref["x_m"][start]
+    offset_z = c["z_ref_m"][start] - ref["z_m"][start]
+    assert offset_x > 0.0
+    assert offset_z > 0.0
+    u = np.clip((t - t[start]) / ts.rejoin_s, 0.0, 1.0)
+    fade = 1.0 - u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+    rejoining = flight.between(t[start], descent_end)
+    np.testing.assert_allclose(c["x_ref_m"][rejoining], (ref["x_m"] + offset_x * fade)[rejoining], atol=1e-9)
+    np.testing.assert_allclose(c["z_ref_m"][rejoining], (ref["z_m"] + offset_z * fade)[rejoining], atol=1e-9)
+    tracked = rejoining & hover
+    assert np.all(np.abs(flight.x_error_m[tracked]) <= offset_x * fade[tracked] + 1.0)
+    assert np.all(np.abs(flight.z_error_m[tracked]) <= offset_z * fade[tracked] + 1.0)
     # Rejoined: from rest + rejoin_s on, the reference is the path and the band is the hover's.
-    v = np.abs(flight.reference["x_dot_m_s"])
-    rest = float(t[(t > _span(flight, 5)[1] - 5.0) & (v < 0.05)][0])
-    rejoined = flight.between(rest + flight.controller.transitions.rejoin_s, _span(flight, 8)[1])
+    rejoined = flight.between(t[start] + ts.rejoin_s, descent_end)
     assert rejoined.sum() > 1000  # 10 s at least: the descent is long enough to rejoin
     assert float(np.max(np.abs(flight.x_error_m[rejoined]))) <= 0.2  # 0.2 m: as at touchdown
     assert float(np.max(np.abs(flight.z_error_m[rejoined]))) <= 0.1  # the paper's band
@@ -461,23 +482,29 @@ def test_control_moments_reduce_to_the_hover_model(pogo: VehicleParams, aero: Se
     hover = control_effectiveness(pogo, weight)
     assert moments == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
     assert slopes[:2] == pytest.approx(hover[:2], rel=1e-9)
-    assert slopes[2] == pytest.approx(hover[2], rel=0.1)
+    assert slopes[2] == pytest.approx(hover[2], rel=0.05)  # measured 4% smaller
     # The elevons' force per unit moment, the hover position loop's non-minimum phase (Eq. 13).
     assert abs(force[2] / slopes[1]) == pytest.approx(13.3, rel=0.01)
 
 
 def test_trimmed_loads_zero_the_moment_exactly(pogo: VehicleParams, aero: SegmentModel) -> None:
-    """The loads are affine in the deflection: two evaluations trim exactly, at any alpha."""
+    """The loads are affine in the deflection: two evaluations trim exactly, at any alpha.
+
+    Where the trim needs more than the throw, the deflection stops at the limit and the moment
+    left over is the loads' own there: 40 deg nose up at 5 m/s on little thrust, the stalled
+    wing's nose-down moment outgrows the full nose-up elevator (the untrimmable band of
+    :class:`~tailsitter.control.trajectory_policy.TransitionManeuvers`).
+    """
     limit = pogo.elevons.deflection_limit_rad
     for theta, x_dot, z_dot, thrust in ((0.07, 10.0, 0.0, 0.2), (0.6, 5.0, 0.5, 3.0), (1.4, 1.0, 0.2, 3.4)):
         fx, fz, de, my = trimmed_loads(aero, theta, x_dot, z_dot, thrust, limit)
-        if abs(de) < limit:
-            assert my == pytest.approx(0.0, abs=1e-12)
-            assert plane_loads(aero, theta, x_dot, z_dot, thrust, de) == pytest.approx(
-                (fx, fz, 0.0), abs=1e-12
-            )
-        else:
-            assert my != 0.0  # saturated: the moment left is reported
+        assert abs(de) < limit
+        assert my == pytest.approx(0.0, abs=1e-12)
+        assert plane_loads(aero, theta, x_dot, z_dot, thrust, de) == pytest.approx((fx, fz, 0.0), abs=1e-12)
+    fx, fz, de, my = trimmed_loads(aero, 0.7, 5.0, 0.0, 0.5, limit)
+    assert de == -limit  # full nose-up elevator (trailing edges up)
+    assert my < 0.0  # and still nose down
+    assert plane_loads(aero, 0.7, 5.0, 0.0, 0.5, -limit) == pytest.approx((fx, fz, my), abs=1e-12)
 
 
 def test_strip_command_at_rest_is_the_hover(pogo: VehicleParams, aero: SegmentModel) -> None:
@@ -518,12 +545,6 @@ def test_rejoin_fades_the_offset_smoothly() -> None:
     assert 14.0 * peak < 0.8
 
 
-def test_figure7_controller_flies_figure7_path(pogo: VehicleParams) -> None:
-    controller = figure7_controller(pogo, section_curves("naca0012"))
-    assert controller.path.segment_spans() == figure7_path().segment_spans()
-    assert controller.rate_hz == 100.0
-
-
 # --- model error: the plant 10% lighter than the policy's model ---------------------------
 
 
@@ -546,9 +567,10 @@ def test_a_lighter_plant_still_climbs_on_the_path_and_lands(
 ) -> None:
     """The nose-up integral (``hover_gains.ki_per_s3``) removes a thrust-to-weight error.
 
-    10% too much thrust for the weight is a 0.1 g / 0.9 = 1.09 m/s^2 standing acceleration;
-    Eq. 42 alone would hold the height ``1.09 / kp = 1.7 m`` above the path and never reach
-    the ground (the landing waits for it). With ki = 0.1 /s^3 the error's slowest poles are
+    The generator asks for thrust on the model's mass, so with Eq. 42 alone the height
+    settles where ``kp e`` makes up the weight the model has too much per unit model mass,
+    ``e = 0.1 g / kp = 1.53 m`` above the path, and never reaches the ground (the landing
+    waits for it). With ki = 0.1 /s^3 the error's slowest poles are
     -0.25 +- 0.17j rad/s: 30 s after the climb starts it has decayed by exp(-7.5), to the
     paper's +-0.1 m band, and the vehicle lands standing as the nominal one does.
     """

@@ -165,7 +165,9 @@ class AttitudeController:
     period ``dt_s``, each channel frozen while its deflection is saturated in the direction
     the integral would push it, and its contribution capped at ``integral_limit_rad``. It
     removes the steady errors of a standing moment: the trim elevator of wing-borne flight
-    (the Pogo flies nose heavy) and the servos' sag.
+    (the Pogo flies nose heavy) and the servos' sag. ``ki`` is scaled with k1 and k2 by the
+    gain schedule (the thrust schedule, or the caller's channel scales), so that the PI zero
+    ``ki / k1`` stays where it was designed.
     """
 
     def __init__(

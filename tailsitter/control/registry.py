@@ -89,7 +89,9 @@ def _trajectory(scenario: Scenario, params: VehicleParams) -> Policy:
     hover_gains = None
     if strip:
         kp, kd = t.hover_gains()
-        hover_gains = TrajectoryGains(kp, kd, ki_per_s3=t.hover_ki_per_s3)
+        hover_gains = TrajectoryGains(
+            kp, kd, gains.feedback_limit_m_s2, gains.closing_speed_limit_m_s, ki_per_s3=t.hover_ki_per_s3
+        )
     ki = tuple(fraction * k for fraction, k in zip(t.attitude_integral_per_s, attitude.k1, strict=True))
     return TrajectoryController(
         params,

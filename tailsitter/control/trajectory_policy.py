@@ -59,7 +59,9 @@ class LateralGains:
 
 HOVER_PITCH_RAD = 0.5 * math.pi  # nose up
 REST_SPEED_M_S = 0.05  # a path slower than this along x has come to rest
-INTEGRAL_LIMIT_M_S2 = 2.0  # the nose-up integral's authority per axis (as the altitude PID's)
+INTEGRAL_LIMIT_M_S2 = 2.0  # the nose-up integral's authority per axis (the altitude PID's cap)
+PULL_UP_EXIT_MARGIN_M_S = 0.5  # the pull-up ends this close above its end speed (it bleeds to it)
+STOP_LOOKAHEAD_S = 120.0  # how far ahead the path is searched for its next stop
 
 # The flight regimes of the 6-DOF policy (:class:`TransitionManeuvers`); telemetry ``mode`` is
 # the index in this tuple.
@@ -97,9 +99,11 @@ class TransitionManeuvers:
       ``pull_up_distance_m`` ahead, the wing pulls up at ``alpha_limit_rad`` (the pitch
       rising at most at ``pull_up_rate_rad_s``) into a vertical climb, the thrust holding the
       entry speed until the flight path is ``pull_up_keep_rad`` above the horizon, then
-      bleeding it to ``pull_up_end_speed_m_s``; then ``vertical`` again, hovering where the
-      pull-up ended until the path is at rest and rejoining it over ``rejoin_s``
-      (:func:`rejoin`; its peak rate stays below the descent speed where hovering stays stable).
+      bleeding it to ``pull_up_end_speed_m_s``; then (pitch within ``alpha_limit_rad`` of
+      vertical, speed within :data:`PULL_UP_EXIT_MARGIN_M_S` of the end speed) ``vertical``
+      again, hovering where the pull-up ended until the path is at rest and rejoining it over
+      ``rejoin_s`` (:func:`rejoin`; its peak rate stays below the descent speed where
+      hovering stays stable). The path's next stop is looked for :data:`STOP_LOOKAHEAD_S` ahead.
     - ``landed``: on the ground (no higher than ``touchdown_height_m`` above the start) while
       the path, within ``landing_height_m`` of the ground, is not climbing: the vehicle
       stands, nose up, motor off, until the path climbs away (the take-off of Fig. 7, whose
@@ -177,6 +181,8 @@ class TrajectoryController:
         pitch_rate_limit_rad_s: float = math.inf,
         gain_scale_limits: tuple[float, float] = (0.1, 3.0),
     ):
+        if gains.ki_per_s3 != 0.0:
+            raise ValueError("integral action is nose up only: give it in hover_gains, not gains")
         self.path = path
         self.model = model
         self.gains = gains
@@ -225,6 +231,7 @@ class TrajectoryController:
         self._hold: tuple[float, float] | None = None
         self._rejoin: tuple[tuple[float, float], float] | None = None
         self._error_integral = (0.0, 0.0)  # nose up: the integral of (x, z) - reference, m s
+        self._achieved = True  # the last command did what the generator asked (no clamp)
         self._telemetry: dict[str, float] = {}
 
     def telemetry(self) -> Mapping[str, float]:
@@ -243,6 +250,8 @@ class TrajectoryController:
         x_dot, y_dot, z_dot = vn * c + ve * s, -vn * s + ve * c, -vd
         nose = quat.body_to_ned(state.attitude)[:, 0]
         pitch = math.atan2(-nose[2], nose[0] * c + nose[1] * s)
+        if self.aero is not None:  # the regime first: it decides the reference (hold, rejoin)
+            self._next_mode(time_s, (x, z), math.hypot(x_dot, z_dot))
         reference = self._reference(time_s)
         extra: dict[str, float] = {}
         scales: tuple[float, float, float] | None = None
@@ -288,6 +297,11 @@ class TrajectoryController:
             integrate=self.aero is None or self._mode == "wing",
         )
         left, right = mix_elevons(out.delta_a_rad, out.delta_e_rad, self._limit)
+        rudder = out.delta_r_rad
+        if self._mode == "landed":
+            # Standing, motor off, the surfaces have no slipstream to work in; held neutral,
+            # their servos do not rock the airframe on its feet (their reaction would).
+            left = right = rudder = 0.0
         throttle = min(math.sqrt(max(thrust_cmd, 0.0) / self._max_thrust), 1.0)
         # Commands and errors are the path's (what Fig. 7 plots); the reference the generator
         # tracks (the path, or after a pull-up its hold and rejoin) is x_ref_m, z_ref_m.
@@ -313,7 +327,7 @@ class TrajectoryController:
             "throttle_cmd": throttle,
             **extra,
         }
-        return Command(throttle, left, right, out.delta_r_rad)
+        return Command(throttle, left, right, rudder)
 
     def _reference(self, time_s: float) -> PathSample:
         """The path, or, after a pull-up, where it ended (while the path still slides on), then
@@ -349,7 +363,9 @@ class TrajectoryController:
                 self._mode = "wing"
                 self._pitch_guess = self._pitch_out
         elif self._mode == "wing":
-            if accel < 0.0:
+            if accel >= 0.0:
+                self._stop_x = None  # not decelerating (any more): no stop to aim the pull-up at
+            else:
                 if self._stop_x is None:
                     self._stop_x = self._stop_position(time_s)
                 if self._stop_x - position[0] <= ts.pull_up_distance_m:
@@ -357,7 +373,7 @@ class TrajectoryController:
                     self._entry_speed = speed
         elif (
             self._pitch_out >= HOVER_PITCH_RAD - ts.alpha_limit_rad
-            and speed <= ts.pull_up_end_speed_m_s + 0.5
+            and speed <= ts.pull_up_end_speed_m_s + PULL_UP_EXIT_MARGIN_M_S
         ):
             self._mode = "vertical"  # the pull-up has ended in a slow vertical climb
             self._pitch_guess = self._pitch_out
@@ -366,7 +382,7 @@ class TrajectoryController:
 
     def _stop_position(self, time_s: float) -> float:
         """Where the path next comes to rest along x, m (sampled ahead every 0.1 s)."""
-        t, end = time_s, time_s + 120.0
+        t, end = time_s, time_s + STOP_LOOKAHEAD_S
         while t < end:
             sample = self.path.sample(t)
             if abs(sample.velocity_m_s[0]) < REST_SPEED_M_S:
@@ -391,7 +407,6 @@ class TrajectoryController:
         x_dot, z_dot = velocity
         speed = math.hypot(x_dot, z_dot)
         gamma = math.atan2(z_dot, x_dot)
-        self._next_mode(time_s, position, speed)
         known = self._nose_up_integral(position, reference)
         # The attitude loop's inputs: the moment and control power at the measured state.
         left, right, rudder = state.elevon_left_rad, state.elevon_right_rad, state.rudder_rad
@@ -460,6 +475,7 @@ class TrajectoryController:
             self._pitch_guess = pitch_root
         thrust_cmd = min(max(thrust, 0.0), self._max_thrust)
         self._thrust = thrust_cmd
+        self._achieved = consistent and thrust_cmd == thrust
         lo, hi = self.gain_scale_limits
         scales = (
             min(max(self._design_effectiveness[0] / b[0], lo), hi) if b[0] < 0.0 else hi,
@@ -490,19 +506,28 @@ class TrajectoryController:
 
         Integrates the error to the working reference at the control period, nose up only
         (reset in every other regime, like the attitude integral: one regime's bias is not
-        another's), each axis's acceleration capped at :data:`INTEGRAL_LIMIT_M_S2`. The force
-        ``m ki E`` goes to :func:`strip_command` as known, so that thrust and pitch make it up.
+        another's), each axis's acceleration capped at :data:`INTEGRAL_LIMIT_M_S2`. Anti-windup
+        as the altitude PID's: nothing is integrated while the last command could not do what
+        was asked (thrust clamped at 0 or T_max, or no consistent pitch within the tilt limit),
+        nor on an axis whose position term is clipped to the closing speed (the error is then
+        being closed as fast as allowed). The force ``m ki E`` goes to :func:`strip_command` as
+        known, so that thrust and pitch make it up.
         """
-        ki = self.hover_gains.ki_per_s3
+        gains = self.hover_gains
+        ki = gains.ki_per_s3
         if self._mode != "vertical" or ki == 0.0:
             self._error_integral = (0.0, 0.0)
             return (0.0, 0.0)
-        cap = INTEGRAL_LIMIT_M_S2 / ki
-        dt = 1.0 / self._rate_hz
-        (x, z), (xd, zd) = position, reference.position_m
         ix, iz = self._error_integral
-        ix = min(max(ix + (x - xd) * dt, -cap), cap)
-        iz = min(max(iz + (z - zd) * dt, -cap), cap)
+        if self._achieved:
+            cap = INTEGRAL_LIMIT_M_S2 / ki
+            dt = 1.0 / self._rate_hz
+            closing = gains.closing_speed_limit_m_s * gains.kd_per_s / gains.kp_per_s2  # clip's error, m
+            (x, z), (xd, zd) = position, reference.position_m
+            if abs(x - xd) < closing:
+                ix = min(max(ix + (x - xd) * dt, -cap), cap)
+            if abs(z - zd) < closing:
+                iz = min(max(iz + (z - zd) * dt, -cap), cap)
         self._error_integral = (ix, iz)
         m = self.model.mass_kg
         return (m * ki * ix, m * ki * iz)
@@ -563,7 +588,7 @@ def figure7_controller(
       a right-half-plane zero at ``sqrt(g / eps) = 3.9 rad/s`` that bounds the velocity loop
       (kd) to well below it; at 2.4 /s the descent settled into a 2 Hz limit cycle. Integral
       action ki = 0.1 /s^3 (error poles -1.10, -0.25 +- 0.17j rad/s): without it a plant 10%
-      lighter than the model hovers 1.7 m above the path and never lands.
+      lighter than the model hovers 0.1 g / kp = 1.5 m above the path and never lands.
     - Pitch command rate at most 1.5 rad/s outside the manoeuvres (the attitude loop follows it
       with 0.16 s of lag, fed forward); lateral hold at 0.8 rad/s, damping 0.9, bank or tilt at
       most 20 deg.
