@@ -49,7 +49,13 @@ from tailsitter import VehicleParams
 from tailsitter.aero.sections import section_curves
 from tailsitter.aero.segments import SegmentModel, control_moments
 from tailsitter.control.attitude import control_effectiveness
-from tailsitter.control.trajectory import TrajectoryGains, plane_loads, strip_command, trimmed_loads
+from tailsitter.control.trajectory import (
+    TrajectoryGains,
+    desired_quaternion,
+    plane_loads,
+    strip_command,
+    trimmed_loads,
+)
 from tailsitter.control.trajectory_policy import (
     MODES,
     REST_SPEED_M_S,
@@ -57,11 +63,22 @@ from tailsitter.control.trajectory_policy import (
     figure7_controller,
 )
 from tailsitter.params import with_overrides
-from tailsitter.paths import LongitudinalPath, PathSample, figure7_path, rejoin
+from tailsitter.paths import (
+    Climb,
+    Hover,
+    Level,
+    LongitudinalPath,
+    PathSample,
+    PullUp,
+    Transition,
+    TransitionBack,
+    figure7_path,
+    rejoin,
+)
 from tailsitter.plant.simulator import Simulator
 from tailsitter.runner import RunResult, SafetyMonitor, fly, run
 from tailsitter.scenario import load_scenario
-from tailsitter.state import InitialState
+from tailsitter.state import InitialState, VehicleState
 
 DURATION_S = 350.0  # Fig. 7's time axis
 DEG = math.pi / 180.0
@@ -598,3 +615,58 @@ def test_a_lighter_plant_still_climbs_on_the_path_and_lands(
     at_top = int(np.searchsorted(t, climb_end - 1.0))
     g = pogo.environment.gravity_m_s2
     assert c["integral_accel_z_m_s2"][at_top] == pytest.approx(0.1 * g, rel=0.02)
+
+
+def test_a_change_of_cruise_speed_is_not_the_stop(pogo: VehicleParams) -> None:
+    """Slowing from 12 to 10 m/s is not the deceleration to rest that the pull-up aims at.
+
+    The regime logic alone, fed the path's own states (perfect tracking; 10 Hz ticks, the
+    logic does not depend on the rate): the stopping point looked for at the first slowing
+    (none within 120 s of cruise at 10 m/s) must be dropped when the slowing ends, so that
+    the pull-up starts ``pull_up_distance_m`` before the real stop (within one tick's 1 m).
+    """
+    path = LongitudinalPath(
+        (
+            Hover(duration_s=1.0),
+            Climb(rate_m_s=0.4, height_m=4.0, ramp_s=2.0),
+            Transition(speed_m_s=12.0, duration_s=16.0),
+            Level(speed_m_s=12.0, distance_m=200.0),
+            Level(speed_m_s=10.0, distance_m=1500.0, ramp_s=4.0),  # 150 s: the stop is far
+            PullUp(climb_rate_m_s=1.5, duration_s=4.0),
+            TransitionBack(duration_s=10.0),
+            Hover(duration_s=5.0, ramp_s=4.0),
+        )
+    )
+    controller = figure7_controller(pogo, section_curves("naca0012"), path=path, rate_hz=10.0)
+    modes, xs = [], []
+    for time_s in np.arange(0.0, path.duration_s, 0.1):
+        here = path.sample(float(time_s))
+        (x, z), (vx, vz) = here.position_m, here.velocity_m_s
+        wing_borne = math.hypot(vx, vz) > controller.transitions.wing_speed_m_s
+        pitch = math.atan2(vz, vx) + 0.07 if wing_borne else math.pi / 2
+        state = VehicleState(
+            float(time_s),
+            np.array([x, 0.0, -z]),
+            np.array([vx, 0.0, -vz]),
+            desired_quaternion(pitch),
+            np.zeros(3),
+            0.0,
+            0.0,
+            0.0,
+            1.0,
+            500.0,
+        )
+        controller.act(float(time_s), state)
+        modes.append(controller.telemetry()["mode"])
+        xs.append(x)
+    pull_up = [i for i, m in enumerate(modes) if m == MODES.index("pull_up")]
+    assert pull_up, "no pull-up"
+    # The stop: where the path's forward speed falls below REST_SPEED_M_S for good (its last
+    # few cm at creeping speed do not count), found on a 1 ms grid.
+    grid = path.sample_arrays(np.arange(0.0, path.duration_s, 0.001))
+    moving = np.flatnonzero(np.abs(grid["x_dot_m_s"]) >= REST_SPEED_M_S)
+    stop_x = float(grid["x_m"][moving[-1] + 1])
+    distance = controller.transitions.pull_up_distance_m
+    # The first tick within the distance: 1 m, a 10 Hz tick at 10 m/s, past its start;
+    # 0.01 m: the controller finds the stop on a 0.1 s grid.
+    assert stop_x - distance - 0.01 <= xs[pull_up[0]] < stop_x - distance + 1.0
