@@ -64,7 +64,7 @@ The schema, table by table (every key optional unless marked required)::
     closing_speed_limit_m_s, hover_kp_per_s2, hover_kd_per_s, hover_ki_per_s3, pitch_rate_limit_rad_s
     attitude_integral_per_s = [0.5, 0.5, 0.5]   # per axis, times k1, per second
     [controller.transitions]       # the strip model's flight regimes (TransitionManeuvers)
-    wing_speed_m_s = 9.0, alpha_limit_rad = 0.157, rejoin_s = 120.0, ...
+    wing_speed_m_s = 9.0, alpha_limit_deg = 9.0, rejoin_s = 120.0, ...
 
     [record]
     rate_hz = 100.0                # default: every control tick

@@ -339,7 +339,7 @@ def test_zoom_and_rejoin(flight: Flight) -> None:
     """Out of the cruise the vehicle pulls up into the vertical, not along the path.
 
     The pull-up (alpha at its limit, the pitch rising at most at ``pull_up_rate_rad_s``, the
-    thrust holding the entry speed to ``pull_up_keep_rad`` of climb, then bleeding it) climbs
+    thrust holding the entry speed to ``pull_up_keep_deg`` of climb, then bleeding it) climbs
     higher than the path's own pull-up and slide, and ends past the path's stopping point:
     the vehicle hovers where it ended, then rejoins the path over ``rejoin_s``. So, after the
     pull-up, the error against the path is the hover loop's error to its own reference (1 m

@@ -84,22 +84,22 @@ class TransitionManeuvers:
     tips a tailsitter over, and rejoins the generator on either side.
 
     - ``vertical``: nose up (hover, climb, descent) under the generator, tilt within
-      ``tilt_limit_rad`` of vertical, position errors closed at most at
+      ``tilt_limit_deg`` of vertical, position errors closed at most at
       ``hover_closing_speed_m_s`` (translating belly- or back-first above ~2 m/s the wing's
       moment outgrows the elevons).
     - ``tip_over``: once the path moves forward faster than ``tip_over_start_speed_m_s`` and
-      accelerates, the pitch ramps down at ``tip_over_rate_rad_s`` to ``tip_over_pitch_rad``
+      accelerates, the pitch ramps down at ``tip_over_rate_rad_s`` to ``tip_over_pitch_deg``
       (no lower than the elevons can trim with ``trim_margin`` of their throw) while the thrust
       holds the height, until the airspeed reaches ``wing_speed_m_s``.
-    - ``wing``: the generator, the angle of attack within ``alpha_limit_rad`` of the flight
+    - ``wing``: the generator, the angle of attack within ``alpha_limit_deg`` of the flight
       path (below the trimmed-lift maximum: no stall), the pitch above
-      ``wing_pitch_floor_rad`` (no dive) and the airspeed above ``speed_floor_m_s`` whatever
+      ``wing_pitch_floor_deg`` (no dive) and the airspeed above ``speed_floor_m_s`` whatever
       the along-track error.
     - ``pull_up``: when the path decelerates to rest and its stopping point is
-      ``pull_up_distance_m`` ahead, the wing pulls up at ``alpha_limit_rad`` (the pitch
+      ``pull_up_distance_m`` ahead, the wing pulls up at ``alpha_limit_deg`` (the pitch
       rising at most at ``pull_up_rate_rad_s``) into a vertical climb, the thrust holding the
-      entry speed until the flight path is ``pull_up_keep_rad`` above the horizon, then
-      bleeding it to ``pull_up_end_speed_m_s``; then (pitch within ``alpha_limit_rad`` of
+      entry speed until the flight path is ``pull_up_keep_deg`` above the horizon, then
+      bleeding it to ``pull_up_end_speed_m_s``; then (pitch within ``alpha_limit_deg`` of
       vertical, speed within :data:`PULL_UP_EXIT_MARGIN_M_S` of the end speed) ``vertical``
       again, hovering where the pull-up ended until the path is at rest and rejoining it over
       ``rejoin_s`` (:func:`rejoin`; its peak rate stays below the descent speed where
@@ -114,15 +114,15 @@ class TransitionManeuvers:
     tip_over_start_speed_m_s: float = schema.spec(0.5, gt=0.0)
     wing_speed_m_s: float = schema.spec(9.0, gt=0.0)
     tip_over_rate_rad_s: float = schema.spec(1.25, gt=0.0, le=10.0)
-    tip_over_pitch_rad: float = schema.spec(0.15, ge=-0.5, lt=math.pi / 2)
-    alpha_limit_rad: float = schema.spec(math.radians(9.0), gt=0.0, lt=math.pi / 2)
-    wing_pitch_floor_rad: float = schema.spec(math.radians(-10.0), ge=-math.pi / 2, le=0.0)
+    tip_over_pitch_deg: float = schema.spec(8.6, ge=-30.0, lt=90.0)
+    alpha_limit_deg: float = schema.spec(9.0, gt=0.0, lt=90.0)
+    wing_pitch_floor_deg: float = schema.spec(-10.0, ge=-90.0, le=0.0)
     speed_floor_m_s: float = schema.spec(9.0, gt=0.0)
     pull_up_distance_m: float = schema.spec(18.0, gt=0.0)
     pull_up_rate_rad_s: float = schema.spec(1.0, gt=0.0, le=10.0)
-    pull_up_keep_rad: float = schema.spec(math.radians(60.0), ge=0.0, lt=math.pi / 2)
+    pull_up_keep_deg: float = schema.spec(60.0, ge=0.0, lt=90.0)
     pull_up_end_speed_m_s: float = schema.spec(3.0, gt=0.0)
-    tilt_limit_rad: float = schema.spec(math.radians(15.0), gt=0.0, lt=math.pi / 2)
+    tilt_limit_deg: float = schema.spec(15.0, gt=0.0, lt=90.0)
     hover_closing_speed_m_s: float = schema.spec(1.0, gt=0.0)
     rejoin_s: float = schema.spec(120.0, gt=0.0)
     trim_margin: float = schema.spec(0.8, gt=0.0, le=1.0)
@@ -134,6 +134,27 @@ class TransitionManeuvers:
             raise FieldError(
                 "wing_speed_m_s", "need speed_floor_m_s >= wing_speed_m_s > pull_up_end_speed_m_s"
             )
+
+    # Angles are given in degrees (as everywhere in a scenario file); the policy uses radians.
+    @property
+    def tip_over_pitch_rad(self) -> float:
+        return math.radians(self.tip_over_pitch_deg)
+
+    @property
+    def alpha_limit_rad(self) -> float:
+        return math.radians(self.alpha_limit_deg)
+
+    @property
+    def wing_pitch_floor_rad(self) -> float:
+        return math.radians(self.wing_pitch_floor_deg)
+
+    @property
+    def pull_up_keep_rad(self) -> float:
+        return math.radians(self.pull_up_keep_deg)
+
+    @property
+    def tilt_limit_rad(self) -> float:
+        return math.radians(self.tilt_limit_deg)
 
 
 class TrajectoryController:
