@@ -271,9 +271,10 @@ class TrajectoryController:
         x_dot, y_dot, z_dot = vn * c + ve * s, -vn * s + ve * c, -vd
         nose = quat.body_to_ned(state.attitude)[:, 0]
         pitch = math.atan2(-nose[2], nose[0] * c + nose[1] * s)
+        on_path = self.path.sample(time_s)  # the path itself, sampled once per tick
         if self.aero is not None:  # the regime first: it decides the reference (hold, rejoin)
-            self._next_mode(time_s, (x, z), math.hypot(x_dot, z_dot))
-        reference = self._reference(time_s)
+            self._next_mode(on_path, (x, z), math.hypot(x_dot, z_dot))
+        reference = self._reference(on_path)
         extra: dict[str, float] = {}
         scales: tuple[float, float, float] | None = None
         feedforward: tuple[float, float, float] | None = None
@@ -285,7 +286,7 @@ class TrajectoryController:
             self._pitch_guess = pitch_root
         else:
             pitch_root, thrust_cmd, scales, feedforward, extra = self._strip_policy(
-                time_s, state, reference, (x, z), (x_dot, z_dot)
+                state, reference, (x, z), (x_dot, z_dot)
             )
             alpha = angle_of_attack(pitch_root, x_dot, z_dot)
         # Rate-limit the command the attitude loop sees (the manoeuvres are ramps already).
@@ -326,7 +327,7 @@ class TrajectoryController:
         throttle = min(math.sqrt(max(thrust_cmd, 0.0) / self._max_thrust), 1.0)
         # Commands and errors are the path's (what Fig. 7 plots); the reference the generator
         # tracks (the path, or after a pull-up its hold and rejoin) is x_ref_m, z_ref_m.
-        xp, zp = self.path.sample(time_s).position_m
+        xp, zp = on_path.position_m
         xd, zd = reference.position_m
         self._telemetry = {
             "x_m": x,
@@ -350,10 +351,10 @@ class TrajectoryController:
         }
         return Command(throttle, left, right, rudder)
 
-    def _reference(self, time_s: float) -> PathSample:
+    def _reference(self, on_path: PathSample) -> PathSample:
         """The path, or, after a pull-up, where it ended (while the path still slides on), then
         the path again through :func:`rejoin`."""
-        reference = self.path.sample(time_s)
+        reference, time_s = on_path, on_path.time_s
         if self._hold is not None:
             if abs(reference.velocity_m_s[0]) > REST_SPEED_M_S:
                 return PathSample(time_s, self._hold, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
@@ -364,10 +365,10 @@ class TrajectoryController:
             reference = rejoin(reference, self._rejoin[0], self._rejoin[1], self.transitions.rejoin_s)
         return reference
 
-    def _next_mode(self, time_s: float, position: tuple[float, float], speed: float) -> None:
+    def _next_mode(self, path: PathSample, position: tuple[float, float], speed: float) -> None:
         """The regime changes of :class:`TransitionManeuvers` (on the path itself, not a rejoin)."""
         ts = self.transitions
-        path = self.path.sample(time_s)
+        time_s = path.time_s
         forward, accel = path.velocity_m_s[0], path.acceleration_m_s2[0]
         on_ground = position[1] <= ts.touchdown_height_m and path.velocity_m_s[1] <= 0.0
         if self._mode == "vertical" and on_ground and path.position_m[1] <= ts.landing_height_m:
@@ -413,7 +414,6 @@ class TrajectoryController:
 
     def _strip_policy(
         self,
-        time_s: float,
         state: VehicleState,
         reference: PathSample,
         position: tuple[float, float],
