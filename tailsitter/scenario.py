@@ -85,6 +85,7 @@ from tailsitter import quaternion as quat
 from tailsitter import resources, schema
 from tailsitter.aero.sections import available_reynolds
 from tailsitter.control.hover import AltitudeGains
+from tailsitter.control.trajectory import TrajectoryGains
 from tailsitter.control.trajectory_policy import TransitionManeuvers
 from tailsitter.errors import FieldError, InputError
 from tailsitter.params import VehicleParams, load_vehicle, with_overrides
@@ -195,14 +196,30 @@ class TrajectoryDesign:
     attitude_integral_per_s: tuple[float, float, float] = schema.spec((0.5, 0.5, 0.5), ge=0.0, le=20.0)
 
     def __post_init__(self) -> None:
-        kp, kd = self.hover_gains()
-        if not self.hover_ki_per_s3 < kp * kd:
+        try:
+            self.hover_gains()
+        except ValueError:  # TrajectoryGains holds the Routh-Hurwitz bound
+            kp, kd = self._hover_kp_kd()
             raise FieldError(
                 "hover_ki_per_s3", f"expected less than hover kp * kd = {kp * kd:.4g} (Routh-Hurwitz)"
-            )
+            ) from None
 
-    def hover_gains(self) -> tuple[float, float]:
-        """The nose-up kp (1/s^2) and kd (1/s): given, or the wing-borne ones."""
+    def gains(self) -> TrajectoryGains:
+        """Eq. 42's gains (wing-borne ones, for the strip-model generator), with their clips."""
+        return TrajectoryGains(
+            self.kp_per_s2,
+            self.kd_per_s,
+            math.inf if self.feedback_limit_m_s2 is None else self.feedback_limit_m_s2,
+            math.inf if self.closing_speed_limit_m_s is None else self.closing_speed_limit_m_s,
+        )
+
+    def hover_gains(self) -> TrajectoryGains:
+        """The strip model's nose-up gains: kp, kd given (or the wing-borne ones), the same
+        clips, and the nose-up integral."""
+        kp, kd = self._hover_kp_kd()
+        return dataclasses.replace(self.gains(), kp_per_s2=kp, kd_per_s=kd, ki_per_s3=self.hover_ki_per_s3)
+
+    def _hover_kp_kd(self) -> tuple[float, float]:
         kp = self.kp_per_s2 if self.hover_kp_per_s2 is None else self.hover_kp_per_s2
         kd = self.kd_per_s if self.hover_kd_per_s is None else self.hover_kd_per_s
         return kp, kd

@@ -64,13 +64,7 @@ def _attitude_hold(scenario: Scenario, params: VehicleParams) -> Policy:
 
 def trajectory_gains(scenario: Scenario) -> TrajectoryGains:
     """Eq. 42's gains of the scenario (wing-borne ones, for the strip-model generator)."""
-    t = scenario.controller.trajectory
-    return TrajectoryGains(
-        t.kp_per_s2,
-        t.kd_per_s,
-        math.inf if t.feedback_limit_m_s2 is None else t.feedback_limit_m_s2,
-        math.inf if t.closing_speed_limit_m_s is None else t.closing_speed_limit_m_s,
-    )
+    return scenario.controller.trajectory.gains()
 
 
 def _trajectory(scenario: Scenario, params: VehicleParams) -> Policy:
@@ -86,12 +80,7 @@ def _trajectory(scenario: Scenario, params: VehicleParams) -> Policy:
     )
     gains = trajectory_gains(scenario)
     strip = t.generator == "strip_model"
-    hover_gains = None
-    if strip:
-        kp, kd = t.hover_gains()
-        hover_gains = TrajectoryGains(
-            kp, kd, gains.feedback_limit_m_s2, gains.closing_speed_limit_m_s, ki_per_s3=t.hover_ki_per_s3
-        )
+    hover_gains = t.hover_gains() if strip else None
     ki = tuple(fraction * k for fraction, k in zip(t.attitude_integral_per_s, attitude.k1, strict=True))
     return TrajectoryController(
         params,
