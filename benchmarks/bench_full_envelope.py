@@ -14,45 +14,24 @@ same run.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import time
 from collections.abc import Mapping
 
 import mujoco
-from bench_hover_callback import STEPS, hover_trim
+from bench_hover_callback import hover_trim, mj_step_seconds
 
 from tailsitter import load_vehicle
 from tailsitter.aero.sections import section_curves
 from tailsitter.control.trajectory_policy import TrajectoryController, figure7_controller
-from tailsitter.plant.mjcb import installed
 from tailsitter.plant.simulator import Simulator
 from tailsitter.runner import fly
 from tailsitter.state import Command, VehicleState
 
 FLIGHT_S = 140.0  # the policy is timed over this much of the Fig. 7 flight
-RESTORE_EVERY = 500  # physics steps between restores of the trimmed state (0.5 s)
-
-
-def _mj_step(sim: Simulator, with_callback: bool) -> float:
-    """Seconds per physics step, one mj_step call per step from Python.
-
-    The state goes back to the trimmed hover every ``RESTORE_EVERY`` steps: uncontrolled, the
-    vehicle would drift off the trim (and, the bare one, fall into ground contacts, which
-    cost more), and the two runs would not time the same physics.
-    """
-    m, d = sim.model, sim.data
-    qpos, qvel, act = d.qpos.copy(), d.qvel.copy(), d.act.copy()
-    elapsed = 0.0
-    callback = sim._callback
-    assert callback is not None or not with_callback
-    with installed(callback) if with_callback and callback is not None else contextlib.nullcontext():
-        for _ in range(STEPS // RESTORE_EVERY):
-            d.qpos[:], d.qvel[:], d.act[:] = qpos, qvel, act
-            start = time.perf_counter()
-            for _ in range(RESTORE_EVERY):
-                mujoco.mj_step(m, d)
-            elapsed += time.perf_counter() - start
-    return elapsed / (STEPS // RESTORE_EVERY * RESTORE_EVERY)
+# Physics steps between restores of the trimmed hover (0.5 s): uncontrolled, the vehicle would
+# drift off the trim (and, the bare one, fall into ground contacts, which cost more), and the
+# two runs would not time the same physics.
+RESTORE_EVERY = 500
 
 
 class _TimedPolicy:
@@ -94,8 +73,8 @@ def main() -> None:
         sim.step(command, 1)
         return sim
 
-    bare = min(_mj_step(fresh("none"), False) for _ in range(args.repeats))
-    full = min(_mj_step(fresh("full"), True) for _ in range(args.repeats))
+    bare = min(mj_step_seconds(fresh("none"), False, RESTORE_EVERY) for _ in range(args.repeats))
+    full = min(mj_step_seconds(fresh("full"), True, RESTORE_EVERY) for _ in range(args.repeats))
     # The policy as it flies: act() timed inside the first 140 s of the Fig. 7 flight (climb,
     # tip-over, cruise), where each tick's root search starts from the last tick's root.
     per_tick = []

@@ -10,6 +10,7 @@ the trim ailerons, so that it hovers too. Each figure is the best of ``--repeats
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import time
 
@@ -39,19 +40,26 @@ def hover_trim(p: VehicleParams) -> tuple[Command, InitialState, float]:
     return Command(throttle, *surfaces), initial, -float(base[0])
 
 
-def _per_step(sim: Simulator, with_callback: bool) -> float:
-    """Seconds per physics step, one mj_step call per step from Python."""
+def mj_step_seconds(sim: Simulator, with_callback: bool, restore_every: int = STEPS) -> float:
+    """Seconds per physics step over ``STEPS`` steps, one mj_step call per step from Python.
+
+    Every ``restore_every`` steps the state goes back to where it started (untimed), for a
+    vehicle that would drift off its trim uncontrolled; by default, one uninterrupted run.
+    """
     m, d = sim.model, sim.data
-    start = time.perf_counter()
+    qpos, qvel, act = d.qpos.copy(), d.qvel.copy(), d.act.copy()
+    callback = sim._callback
     if with_callback:
-        assert sim._callback is not None
-        with installed(sim._callback):
-            for _ in range(STEPS):
+        assert callback is not None
+    elapsed = 0.0
+    with installed(callback) if with_callback and callback is not None else contextlib.nullcontext():
+        for _ in range(STEPS // restore_every):
+            d.qpos[:], d.qvel[:], d.act[:] = qpos, qvel, act
+            start = time.perf_counter()
+            for _ in range(restore_every):
                 mujoco.mj_step(m, d)
-    else:
-        for _ in range(STEPS):
-            mujoco.mj_step(m, d)
-    return (time.perf_counter() - start) / STEPS
+            elapsed += time.perf_counter() - start
+    return elapsed / (STEPS // restore_every * restore_every)
 
 
 def _per_step_simulator(sim: Simulator, command: Command, substeps: int) -> float:
@@ -77,8 +85,8 @@ def main() -> None:
             sim.data.xfrc_applied[sim.handles.airframe_body, 3:] = rot @ np.array([prop_torque, 0, 0])
         return sim
 
-    bare = min(_per_step(fresh("none"), False) for _ in range(args.repeats))
-    aero = min(_per_step(fresh("hover"), True) for _ in range(args.repeats))
+    bare = min(mj_step_seconds(fresh("none"), False) for _ in range(args.repeats))
+    aero = min(mj_step_seconds(fresh("hover"), True) for _ in range(args.repeats))
     bare_sim = min(_per_step_simulator(fresh("none"), command, 10) for _ in range(args.repeats))
     aero_sim = min(_per_step_simulator(fresh("hover"), command, 10) for _ in range(args.repeats))
     print(f"45 s hover at 1 kHz, mujoco {mujoco.__version__}, best of {args.repeats}")
