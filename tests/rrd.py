@@ -1,10 +1,16 @@
-"""Reading Rerun recordings back in tests (rerun-sdk 0.41: rerun.chunk.RrdReader + pyarrow)."""
+"""Reading Rerun recordings back in tests (rerun-sdk 0.41: rerun.chunk.RrdReader + pyarrow),
+and the check, shared by both Fig. 7 reproductions, that a run left the data of every panel."""
 
 from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
+import pytest
 from numpy.typing import NDArray
 from rerun.chunk import RrdReader
 
@@ -47,3 +53,26 @@ def count_rows(path: str, entity: str, component: str, timeline: str = "sim_time
 
 def blueprint_count(path: str) -> int:
     return len(RrdReader(path).blueprints())
+
+
+FIGURE7_OUTPUTS = (
+    "recording.rrd",
+    "timeseries.csv",
+    "summary.json",
+    "figure.png",
+    "figure_thrust_detail.png",
+)
+FIGURE7_PANELS = frozenset(
+    ("/plots/pitch", "/plots/thrust", "/plots/x_error", "/plots/z_error", "/world/vehicle")
+)
+
+
+def assert_figure7_outputs(out_dir: Path, tracking: Mapping[str, Any]) -> None:
+    """Pitch, thrust, x, z and their errors (Fig. 7 a-f; Fig. 8 is the thrust's detail) are in
+    the recording and the figures, and the recording's z error agrees with the summary's."""
+    for name in FIGURE7_OUTPUTS:
+        assert (out_dir / name).is_file(), name
+    rrd = str(out_dir / "recording.rrd")
+    assert entity_paths(rrd) >= FIGURE7_PANELS
+    _, z_error = read_scalars(rrd, "/plots/z_error")
+    assert np.abs(z_error).max() == pytest.approx(tracking["z_error_m"]["max"], rel=1e-9)

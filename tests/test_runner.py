@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rrd import blueprint_count, count_rows, entity_paths, read_scalars
+from rrd import assert_figure7_outputs, blueprint_count, count_rows, entity_paths, read_scalars
 
 from tailsitter.runner import run
 from tailsitter.scenario import builtin_scenarios, load_scenario
@@ -183,15 +183,4 @@ def test_fig7_longitudinal_scenario(tmp_path: Path) -> None:
     assert tracking["z_error_m"]["max"] <= 0.1
     assert len(tracking["segments"]) == 9  # one per path segment, named by its kind
     assert [row["name"] for row in tracking["segments"]][:4] == ["hover", "climb", "transition", "level"]
-    for name in ("recording.rrd", "timeseries.csv", "summary.json", "figure.png", "figure_thrust_detail.png"):
-        assert (tmp_path / name).is_file(), name
-    rrd = str(tmp_path / "recording.rrd")
-    assert {
-        "/plots/pitch",
-        "/plots/thrust",
-        "/plots/x_error",
-        "/plots/z_error",
-        "/world/vehicle",
-    } <= entity_paths(rrd)
-    _, z_err = read_scalars(rrd, "/plots/z_error")
-    assert np.abs(z_err).max() == pytest.approx(tracking["z_error_m"]["max"], rel=1e-9)
+    assert_figure7_outputs(tmp_path, tracking)

@@ -43,7 +43,7 @@ import math
 import numpy as np
 import pytest
 from numpy.typing import NDArray
-from rrd import entity_paths, read_scalars
+from rrd import assert_figure7_outputs
 
 from tailsitter import VehicleParams
 from tailsitter.aero.sections import section_curves
@@ -75,7 +75,7 @@ from tailsitter.paths import (
     figure7_path,
     rejoin,
 )
-from tailsitter.plant.simulator import Simulator
+from tailsitter.plant.simulator import GroundContact, Simulator
 from tailsitter.runner import RunResult, SafetyMonitor, fly, run
 from tailsitter.scenario import load_scenario
 from tailsitter.state import InitialState, VehicleState
@@ -468,16 +468,10 @@ def test_the_run_leaves_the_data_of_every_panel_of_figs_7_and_8(flight: Flight) 
     the recording, the CSV and the figures; the summary agrees with the recording."""
     out = flight.result.out_dir
     assert out is not None
-    for name in ("recording.rrd", "timeseries.csv", "summary.json", "figure.png", "figure_thrust_detail.png"):
-        assert (out / name).is_file(), name
-    rrd = str(out / "recording.rrd")
-    panels = {"/plots/pitch", "/plots/thrust", "/plots/x_error", "/plots/z_error", "/world/vehicle"}
-    assert panels <= entity_paths(rrd)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok"
     assert len(summary["tracking"]["segments"]) == len(flight.path.segment_spans())
-    _, z_error = read_scalars(rrd, "/plots/z_error")
-    assert np.abs(z_error).max() == pytest.approx(summary["tracking"]["z_error_m"]["max"], rel=1e-9)
+    assert_figure7_outputs(out, summary["tracking"])
     with (out / "timeseries.csv").open() as f:
         header = f.readline().strip().split(",")
     assert set(TELEMETRY) | {"thrust_n", "time_s"} <= set(header)
@@ -566,21 +560,18 @@ def test_rejoin_fades_the_offset_smoothly() -> None:
 
 
 @pytest.fixture(scope="module")
-def light_flight(pogo: VehicleParams) -> dict[str, NDArray[np.float64]]:
+def light_flight(pogo: VehicleParams) -> tuple[dict[str, NDArray[np.float64]], GroundContact]:
     """The tested policy, designed on the nominal Pogo, flying a plant 10% lighter."""
     light = with_overrides(pogo, {"mass.mass_kg": 0.9 * pogo.mass.mass_kg}, "test")
     section = section_curves("naca0012")
     sim = Simulator(light, aero="full", section=section, initial=InitialState())
     log = fly(sim, figure7_controller(pogo, section), DURATION_S, monitor=SafetyMonitor(sim))
     columns = {name: log[name].copy() for name in log.names}
-    contact = sim.ground_contact()
-    columns["feet_down"] = np.array([float(contact.feet)])
-    columns["hull_down"] = np.array([float(contact.hull)])
-    return columns
+    return columns, sim.ground_contact()
 
 
 def test_a_lighter_plant_still_climbs_on_the_path_and_lands(
-    light_flight: dict[str, NDArray[np.float64]], pogo: VehicleParams
+    light_flight: tuple[dict[str, NDArray[np.float64]], GroundContact], pogo: VehicleParams
 ) -> None:
     """The nose-up integral (``hover_gains.ki_per_s3``) removes a thrust-to-weight error.
 
@@ -591,7 +582,7 @@ def test_a_lighter_plant_still_climbs_on_the_path_and_lands(
     -0.25 +- 0.17j rad/s: 30 s after the climb starts it has decayed by exp(-7.5), to the
     paper's +-0.1 m band, and the vehicle lands standing as the nominal one does.
     """
-    c = light_flight
+    c, contact = light_flight
     t = c["time_s"]
     path = figure7_path()
     ref = path.sample_arrays(t)
@@ -603,8 +594,8 @@ def test_a_lighter_plant_still_climbs_on_the_path_and_lands(
     settled = (t >= climb_start + 30.0) & (t < climb_end)
     assert float(np.max(np.abs(c["z_m"][settled] - ref["z_m"][settled]))) <= 0.1
     # Standing at the end, as the nominal flight (same 0.2 m touchdown drift, 0.01 m contact).
-    assert c["feet_down"][0] == 1.0
-    assert c["hull_down"][0] == 0.0
+    assert contact.feet
+    assert not contact.hull
     assert abs(c["x_m"][-1] - ref["x_m"][-1]) < 0.2
     assert abs(c["z_m"][-1] - ref["z_m"][-1]) < 0.01
     assert c["pitch_rad"][-1] == pytest.approx(math.pi / 2, abs=1 * DEG)
