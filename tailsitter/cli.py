@@ -6,6 +6,7 @@
     tailsitter replay RUN [--web]
     tailsitter vehicle [NAME|FILE] [--export FILE.xml]
     tailsitter sections [--out FILE.png]
+    tailsitter corridor [NAME|FILE] [--out FILE.png] [--flight-paths DEG,...] [--reynolds RE]
 
 Exit status: 0 ok, 1 the flight crashed or diverged, 2 bad input, 130 interrupted. Bad input
 is one line on stderr naming the file, the key and what was expected; never a traceback.
@@ -178,11 +179,71 @@ def _cmd_vehicle(args: argparse.Namespace) -> int:
     return 0
 
 
+def _figure_file(name: str, flag: str) -> Path:
+    """A figure's output path, checked before any work: a format matplotlib writes, in a folder
+    that exists."""
+    from matplotlib.figure import Figure
+
+    path = Path(name)
+    kinds = Figure().canvas.get_supported_filetypes()
+    if path.suffix.lstrip(".").lower() not in kinds:
+        raise InputError(
+            flag, None, f"{name!r}: expected a file ending in one of .{', .'.join(sorted(kinds))}"
+        )
+    if not path.parent.is_dir():
+        raise InputError(flag, None, f"{name!r}: the folder {str(path.parent)!r} does not exist")
+    return path
+
+
 def _cmd_sections(args: argparse.Namespace) -> int:
     from tailsitter.figures.sections import plot_section_curves
 
-    path = plot_section_curves(Path(args.out))
+    path = plot_section_curves(_figure_file(args.out, "--out"))
     print(f"section curves written to {path}")
+    return 0
+
+
+def _flight_paths(text: str) -> tuple[float, ...]:
+    try:
+        angles = tuple(float(a) for a in text.split(","))
+    except ValueError:
+        raise InputError("--flight-paths", None, f"{text!r}: expected degrees separated by commas") from None
+    if not angles or any(not -60.0 <= a <= 60.0 for a in angles):
+        raise InputError("--flight-paths", None, f"{text!r}: expected angles within -60..60 deg")
+    return angles
+
+
+def _cmd_corridor(args: argparse.Namespace) -> int:
+    import math
+
+    import numpy as np
+
+    from tailsitter.aero.corridor import describe_corridor, transition_corridor
+    from tailsitter.aero.sections import section_curves
+    from tailsitter.aero.segments import SegmentModel
+    from tailsitter.figures.corridor import plot_corridor
+    from tailsitter.params import load_vehicle
+
+    out = _figure_file(args.out, "--out")
+    angles = _flight_paths(args.flight_paths)
+    if not 1e4 <= args.reynolds <= 1e7:
+        raise InputError("--reynolds", None, f"{args.reynolds:g}: expected 1e4..1e7 (the data's range)")
+    params = load_vehicle(args.vehicle)
+    model = SegmentModel.from_vehicle(params, section_curves("naca0012", reynolds=args.reynolds))
+    progress = Progress("corridor", sys.stderr)
+    corridor = transition_corridor(
+        params,
+        model,
+        np.arange(0.0, 15.0 + 1e-9, 0.5),
+        tuple(math.radians(a) for a in angles),
+        progress=lambda done, total: progress(done, total),
+    )
+    progress.done()
+    print(describe_corridor(corridor))
+    plot_corridor(
+        out, corridor, title=f"{params.name}: transition corridor (NACA 0012, Re {args.reynolds:.2g})"
+    )
+    print(f"corridor figure written to {out}")
     return 0
 
 
@@ -227,6 +288,17 @@ def _parser() -> argparse.ArgumentParser:
     sections = sub.add_parser("sections", help="plot the section lift and drag curves against the data")
     sections.add_argument("--out", default="section_curves.png")
     sections.set_defaults(handler=_cmd_sections)
+
+    corridor = sub.add_parser(
+        "corridor", help="the steady flights from hover to cruise, their margins and the gaps"
+    )
+    corridor.add_argument("vehicle", nargs="?", default="pogo", help="a built-in name or a .toml file")
+    corridor.add_argument("--out", default="corridor.png")
+    corridor.add_argument(
+        "--flight-paths", default="-10,0,10,20,45", help="flight-path angles, deg (default: -10,0,10,20,45)"
+    )
+    corridor.add_argument("--reynolds", type=float, default=3.6e5, help="the NACA 0012 table (default 3.6e5)")
+    corridor.set_defaults(handler=_cmd_corridor)
     return parser
 
 

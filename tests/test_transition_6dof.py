@@ -47,8 +47,7 @@ from rrd import assert_figure7_outputs
 
 from tailsitter import VehicleParams
 from tailsitter.aero.sections import section_curves
-from tailsitter.aero.segments import SegmentModel, control_moments
-from tailsitter.control.attitude import control_effectiveness
+from tailsitter.aero.segments import SegmentModel
 from tailsitter.control.trajectory import (
     TrajectoryGains,
     desired_quaternion,
@@ -419,14 +418,18 @@ def test_no_stall_out(flight: Flight) -> None:
 def test_thrust_vertical_against_level(flight: Flight, pogo: VehicleParams, aero: SegmentModel) -> None:
     """Fig. 7: "much more thrust is required for the vertical flight regions".
 
-    Climbing at 0.4 m/s nose up, the thrust is the weight plus the slipstream's profile drag
-    on the wing and fins (the strip model at zero airspeed); in the caught-up cruise it is the
-    trimmed level thrust of the same model at 10 m/s.
+    Climbing at 0.4 m/s nose up, the thrust is the weight plus the slipstream's drag on the wing
+    and fins (the strip model at zero airspeed: at most the skin friction of the strips in the
+    jet, 1/2 rho Vs^2 CD(0) on their area, less the little suction the swirl gives them); in the
+    caught-up cruise it is the trimmed level thrust of the same model at 10 m/s.
     """
     c = flight.columns
     weight = pogo.weight_n
     slipstream_drag = -plane_loads(aero, math.pi / 2, 0.0, 0.0, weight, 0.0)[0]
-    assert 0.01 * weight < slipstream_drag < 0.05 * weight
+    rho = pogo.environment.air_density_kg_m3
+    immersed = sum(s.area_m2 for s in aero.segments if s.in_slipstream)
+    friction = 0.5 * rho * (2 * weight / (rho * pogo.propeller.disc_area_m2)) * 0.0079 * immersed
+    assert 0.0 < slipstream_drag < friction
     climb = flight.between(10.0, 85.0)  # after the take-off blend, before the tip-over
     # 0.5%: the 0.4 m/s freestream's drag and the slipstream growing with the thrust.
     assert float(np.mean(c["thrust_n"][climb])) == pytest.approx(weight + slipstream_drag, rel=0.005)
@@ -482,20 +485,6 @@ def test_the_run_leaves_the_data_of_every_panel_of_figs_7_and_8(flight: Flight) 
 
 
 # --- the pure pieces --------------------------------------------------------------------
-
-
-def test_control_moments_reduce_to_the_hover_model(pogo: VehicleParams, aero: SegmentModel) -> None:
-    """At zero airspeed the aileron and elevator slopes are the hover model's (Eqs. 13-15):
-    the slipstream strips keep the paper's flap increments. The rudder differs as in
-    test_aero_segments (the rudder where it is, not Eq. 16's full jet height)."""
-    weight = pogo.weight_n
-    moments, slopes, force = control_moments(aero, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), weight, (0.0, 0.0, 0.0))
-    hover = control_effectiveness(pogo, weight)
-    assert moments == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
-    assert slopes[:2] == pytest.approx(hover[:2], rel=1e-9)
-    assert slopes[2] == pytest.approx(hover[2], rel=0.05)  # measured 4% smaller
-    # The elevons' force per unit moment, the hover position loop's non-minimum phase (Eq. 13).
-    assert abs(force[2] / slopes[1]) == pytest.approx(13.3, rel=0.01)
 
 
 def test_trimmed_loads_zero_the_moment_exactly(pogo: VehicleParams, aero: SegmentModel) -> None:

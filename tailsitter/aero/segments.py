@@ -9,54 +9,77 @@ angle of attack. Body axes (x nose, y right, z belly), SI units.
 For a strip with quarter-chord point r (at its mid-span) and span axis s:
 
 - Airflow relative to the strip: ``a = wind - (v + omega x r)``, plus, for strips inside the
-  propeller slipstream, ``-dV x`` with the momentum-theory far-wake increment
-  ``dV = sqrt(Va^2 + 2 T / (rho Ap)) - Va`` (``Va`` = the axial inflow into the propeller,
-  >= 0). At zero airspeed ``dV`` is the paper's Eq. 3 slipstream speed. Moving through the air
-  makes the strips damp rotation by themselves: no separate damping derivatives.
+  propeller jet (:mod:`tailsitter.aero.slipstream`), the momentum-theory far-wake increment
+  ``-dV x`` (``dV = sqrt(Va^2 + 2 T / (rho Ap)) - Va``, the axial inflow ``Va`` included; Eq. 3
+  at rest) and the jet's swirl ``Omega x X r`` (solid-body, carrying the propeller torque's
+  angular momentum). Moving through the air makes the strips damp rotation by themselves: no
+  separate damping derivatives.
 - Only the components in the section plane count (strip theory): ``a_c`` along the chord (x)
   and ``a_n`` along the normal ``n = x X s``; ``V^2 = a_c^2 + a_n^2``,
   ``alpha = atan2(-a_n, -a_c)`` (positive when the air meets the side opposite n).
 - Force ``1/2 rho V^2 S (CL Lhat + CD ahat)`` at r, with ``ahat = (a_c x + a_n n) / V`` the
   drag direction and ``Lhat = ahat x s = (-a_n x + a_c n) / V``; moment
   ``1/2 rho V^2 S c Cm s`` about r.
-- Jet momentum: a strip inside the slipstream is a long chord c in a jet only ``h`` thick
-  (``h = 2 sqrt((ds/2)^2 - s^2)`` at its station). A crossflow w at angle ``w / Vs`` cannot
-  produce more normal force than turning the jet slab the strip cuts, ``rho Vs (h ds) w``,
-  where strip theory would give ``1/2 rho Vs^2 (c ds) 2 pi w / Vs``: ``h / (pi c)`` of it (0.06
-  for the Pogo's inner wing, 0.27 for the fins). So the section lift and moment at alpha of a
-  slipstream strip count the slipstream's excess dynamic pressure at ``min(1, h / (pi c))``
-  and the freestream's in full: ``(V0^2 + k (V^2 - V0^2)) / V^2`` with V0 the speed without
-  the slipstream. Without it, strip theory makes the Pogo's inner wing push 4 N per m/s of
-  belly-first drift, more than its weight at 1 m/s. The flap increments below are NOT
-  limited: they are the paper's hover model (Eqs. 7-19), which this model must reproduce at
-  zero airspeed; the paper's strips in the jet never see a crossflow, so this limit is where
-  the two differ in motion, and the paper's flap forces are themselves far above the jet's
-  momentum (Eq. 13 gives 23 N/rad against ``T eps`` ~ 2 N/rad).
 - Wing strips have ``s = +y`` (n = +z), fin strips ``s = -z`` (n = +y), so that at zero
   airspeed the strip force and moment signs are the hover model's: a positive deflection
   (elevon trailing edge toward +z, rudder toward +y, i.e. toward +n) gives a force along -n.
-- A control surface on a strip adds, with ``de = eps delta`` (Eq. 9's flap effectiveness for
-  the strip's chord) and Beard & McLain's separation weight sigma(alpha) (2012, Eq. 4.10,
-  stall at ``FLAP_STALL_RAD``): ``dCL = de cos^2(alpha) ((1 - sigma) CLa + 2 sigma)``,
+
+The jet's share. A strip inside the jet is a chord c in a jet only ``h`` thick across it
+(``h`` the mean thickness of its slab, :func:`tailsitter.aero.slipstream.slab_area`). Of the
+dynamic pressure ``1/2 rho V^2`` it sees, the freestream's ``1/2 rho V0^2`` (V0 the speed
+without the jet) works as on any strip; the jet's excess, a share ``e = (V^2 - V0^2) / V^2``,
+comes from a slab whose momentum bounds what it can do (the momentum theorem: a surface
+cannot push a stream harder than the stream's change of momentum):
+
+- Angle of attack. The slab's axial mass flux ``rho (V cos alpha) h ds`` turned through its
+  crossflow ``V sin alpha`` bounds the normal force: in coefficient form
+  ``|CN| <= 2 pi k |sin alpha cos alpha|``, ``k = h / (pi c)`` (0.03-0.06 for the Pogo's inner
+  wing, 0.17-0.27 for its fins). On the jet's share the section pressure's normal force (and
+  its moment) is scaled down by ``r = bound / |CN|`` to meet the bound, and its chordwise part
+  by ``r^2``: where the bound is loose the section's force keeps its direction, where it binds
+  the jet pushes the plate along its normal (a thin jet turned by a plate: no leading-edge
+  suction, so straightening the swirl gives back no thrust it has no energy for). The
+  friction, ``CD(0)`` along the flow, is left alone. At small alpha this is
+  strip theory times ``k``; a stalled section no longer sets it (a long plate turns a thin jet
+  whatever the section does), and a thin jet meeting a plate broadside pushes it no harder
+  than its momentum. It is what straightens the swirl: the wing and fins in the jet are a
+  stator of high solidity and take back most of the propeller's torque.
+- Control surfaces (elevons, rudder): the flap-chord strip inside the jet, the idea of
+  PX4's simulator (``simulator_sih``, after Chiappinelli, McGill M.Eng. thesis 2018: the part
+  of the chord in the slipstream is its own segment, a full flap). The surface, chord
+  ``c_f``, is a plate at incidence ``delta`` to the jet's flow; thin-airfoil theory gives it
+  ``CLa c_f delta`` of lift per unit span and dynamic pressure, and turning its slab (axial mass
+  flux ``rho V cos(alpha) h``) by no more than delta bounds that by ``2 h cos(alpha) delta``: the
+  jet's share adds the lift coefficient (on the strip's area)
+  ``e delta min(CLa c_f, 2 h |cos alpha|) / c`` along Lhat at the surface's own quarter chord
+  ``x_te + 3 c_f / 4``. Summed over the strips of an elevon pair this is at most
+  ``T delta`` (all of the jet turned by delta) and acts 0.3 m behind the CM: where the
+  paper's Eqs. 13-14 put 20 N/rad of force at the wing's quarter chord (ahead of the CM) and
+  let a 2 N m/rad flap moment of the whole chord's circulation do the pitching, the jet can
+  only be turned at the flap. Linear in delta: small-angle turning (``sin delta ~ delta``,
+  6% high at 35 deg), no flap stall in the jet.
+- The freestream's share of a control surface, and every surface outside the jet, works like
+  a flap on a wing at alpha, with ``de = eps delta`` (Eq. 9's flap effectiveness for the strip's
+  chord) and Beard & McLain's separation weight sigma(alpha) (2012, Eq. 4.10, stall at
+  ``FLAP_STALL_RAD``): ``dCL = de cos^2(alpha) ((1 - sigma) CLa + 2 sigma)``,
   ``dCD = 2 sigma de sin(alpha) cos(alpha)`` and
   ``dCm = Cm_d delta cos^2(alpha) ((1 - sigma) + 2 sigma / CLa)`` (Eq. 15). Attached, this is the
   paper's thin-airfoil strip theory (Eqs. 7, 13-14, 16, 19); separated, it is the change of a
   flat plate's normal force ``CN = 2 sin alpha`` when its angle grows by de
   (``dCN = 2 cos(alpha) de``, resolved into lift and drag). Near 180 deg (flow from the
   trailing edge) the same form is kept although the flap then leads: a known simplification.
-  On a slipstream strip this holds for the freestream's share of the dynamic pressure,
-  ``V0^2 / V^2``; the slipstream's excess flows along the surface and keeps the paper's
-  increments ``CLa de`` and ``Cm_d delta`` at any alpha. At zero airspeed the share is nil and
-  the strip is exactly the paper's.
 
-Left out: the fuselage (the Pogo's is a profile of crossed sheets), propeller coefficients'
-dependence on advance ratio (the data are static; Eqs. 1-2 are used at every speed), and
+At zero airspeed the model therefore no longer reduces to the paper's Sec. II: its control
+derivatives are those the jet's momentum allows (``tests/test_aero_segments.py`` and the
+README give the ratios), and the swirl takes back the propeller torque that the paper leaves
+to the ailerons. Every load stays affine in each deflection (what the trim solvers rely on).
+
+Left out: the fuselage (the Pogo's is a profile of crossed sheets), the propeller's own
+normal force at incidence, the propeller coefficients' dependence on advance ratio (the data
+are static; Eqs. 1-2 are used at every speed), the wake's widening with speed and by mixing,
 downwash and the vortex ring state.
 
-Strips are cut so that none straddles the slipstream edge or a control-surface edge: at zero
-airspeed each slipstream strip is exactly a strip of the paper's hover model, and the two
-models agree (``tests/test_aero_segments.py``) but for the strips' profile drag and the
-rudder's span (the paper counts the full slipstream height).
+Strips are cut so that none straddles the jet's edge or a control-surface edge.
 """
 
 from __future__ import annotations
@@ -68,6 +91,7 @@ from collections.abc import Sequence
 
 from tailsitter.aero.hover import flap_effectiveness, flap_moment_slope, slipstream_diameter
 from tailsitter.aero.sections import SectionCurves, beard_sigma
+from tailsitter.aero.slipstream import slab_area, slipstream_increment, swirl_rate
 from tailsitter.params import ControlSurface, Planform, VehicleParams
 
 FLAP_STALL_RAD = math.radians(12.0)  # the NACA 0012's stall at Re 3.6e5 (sections.py)
@@ -90,13 +114,30 @@ class Segment:
     surface: int  # NO_SURFACE, ELEVON_LEFT, ELEVON_RIGHT or RUDDER
     flap_effectiveness: float  # Eq. 9 for the surface's chord over the strip's
     flap_moment_slope: float  # Eq. 15, 1/rad
-    jet_factor: float = 1.0  # h / (pi c) <= 1 inside the slipstream (see the module docstring)
+    jet_thickness_m: float = 0.0  # mean thickness of the jet across the strip (0 outside it)
+    flap_chord_m: float = 0.0  # the control surface's chord (0 without one)
+    flap_x_m: float = 0.0  # body x of the control surface's quarter chord, m
 
     @property
     def normal(self) -> tuple[float, float, float]:
         """n = x X s: +z for the wing, +y for the fins."""
         _, sy, sz = self.span_axis
         return (0.0, -sz, sy)
+
+    @property
+    def jet_factor(self) -> float:
+        """``k = h / (pi c)``, at most 1: the jet's momentum over strip theory's lift slope."""
+        return min(1.0, self.jet_thickness_m / (math.pi * self.chord_m))
+
+    @property
+    def station_m(self) -> float:
+        """Distance of the strip's middle from the body axis, m."""
+        return abs(self.point[1]) + abs(self.point[2])
+
+    @property
+    def span_m(self) -> float:
+        """The strip's width along its span axis, m (area over mid chord: exact for a taper)."""
+        return self.area_m2 / self.chord_m
 
 
 def _cuts(planform: Planform, surface: ControlSurface, ds: float) -> list[float]:
@@ -128,7 +169,6 @@ def _surface_segments(
             point[span_index] = sign * mid
             has_surface = surface.inner_m <= s0 and s1 <= surface.outer_m
             inside = s1 <= ds / 2.0 + 1e-12
-            jet = 2.0 * math.sqrt(max((ds / 2.0) ** 2 - mid * mid, 0.0))  # jet thickness at mid
             strips.append(
                 Segment(
                     name=f"{prefix}_{side}_{i}",
@@ -140,7 +180,9 @@ def _surface_segments(
                     surface=surface_id if has_surface else NO_SURFACE,
                     flap_effectiveness=flap_effectiveness(surface.chord_m, chord) if has_surface else 0.0,
                     flap_moment_slope=flap_moment_slope(surface.chord_m, chord) if has_surface else 0.0,
-                    jet_factor=min(1.0, jet / (math.pi * chord)) if inside else 1.0,
+                    jet_thickness_m=slab_area(s0, s1, ds / 2.0) / (s1 - s0) if inside else 0.0,
+                    flap_chord_m=surface.chord_m if has_surface else 0.0,
+                    flap_x_m=planform.trailing_edge_x_m + 0.75 * surface.chord_m if has_surface else 0.0,
                 )
             )
     return strips
@@ -169,28 +211,28 @@ class SegmentModel:
     rho: float
     lift_slope: float  # CLa for the flap increments, Eq. 8
     disc_area_m2: float
+    zero_lift_drag: float = 0.0  # the section's CD(0): friction, which the jet's bound leaves alone
+    torque_per_thrust_m: float = 0.0  # Mp / Tp from Eqs. 1-2: C_lp dp / C_T, m
+    spin_direction: int = 1  # the propeller's (and its swirl's) sense about +x
+    slab_second_moment_m4: float = 1.0  # sum(h ds s^2) over the strips in the jet (swirl_rate)
 
     @classmethod
     def from_vehicle(cls, params: VehicleParams, section: SectionCurves) -> SegmentModel:
+        segments = vehicle_segments(params)
+        prop = params.propeller
         return cls(
-            segments=vehicle_segments(params),
+            segments=segments,
             section=section,
             rho=params.environment.air_density_kg_m3,
             lift_slope=params.aero.section_lift_slope_per_rad,
-            disc_area_m2=params.propeller.disc_area_m2,
+            disc_area_m2=prop.disc_area_m2,
+            zero_lift_drag=section.cd(0.0),
+            torque_per_thrust_m=prop.torque_coefficient * prop.diameter_m / prop.thrust_coefficient,
+            spin_direction=prop.spin_direction,
+            slab_second_moment_m4=sum(
+                s.jet_thickness_m * s.span_m * s.station_m**2 for s in segments if s.in_slipstream
+            ),
         )
-
-
-def slipstream_increment(thrust_n: float, axial_inflow_m_s: float, rho: float, disc_area_m2: float) -> float:
-    """Far-wake slipstream speed minus the inflow, momentum theory, m/s.
-
-    ``dV = sqrt(Va^2 + 2 T / (rho Ap)) - Va``; at ``Va = 0`` it is Eq. 3. A negative inflow
-    (flying tail first into the propeller) is taken as zero: the vortex ring state is not
-    modelled.
-    """
-    va = axial_inflow_m_s if axial_inflow_m_s > 0.0 else 0.0
-    t = thrust_n if thrust_n > 0.0 else 0.0
-    return math.sqrt(va * va + 2.0 * t / (rho * disc_area_m2)) - va
 
 
 def segment_wrench(
@@ -206,14 +248,18 @@ def segment_wrench(
 
     ``velocity`` (u, v, w) of the CM and ``wind`` in body axes, m/s; ``rates`` (p, q, r),
     rad/s; ``deflections`` (left elevon, right elevon, rudder), rad. With ``forces_out`` each
-    strip's force (3 floats) is appended, for display. Plain floats: this runs inside the
-    MuJoCo callback.
+    strip's force (3 floats, its control surface's included) is appended, for display. Plain
+    floats: this runs inside the MuJoCo callback.
     """
     u, v, w = velocity
     p, q, r = rates
     wx, wy, wz = wind
-    rho, cla = model.rho, model.lift_slope
-    dv = slipstream_increment(thrust_n, u - wx, rho, model.disc_area_m2)
+    rho, cla, cd0 = model.rho, model.lift_slope, model.zero_lift_drag
+    inflow = u - wx
+    dv = slipstream_increment(thrust_n, inflow, rho, model.disc_area_m2)
+    jet_speed = (inflow if inflow > 0.0 else 0.0) + dv
+    torque = model.torque_per_thrust_m * thrust_n
+    swirl = swirl_rate(torque, jet_speed, rho, model.slab_second_moment_m4, model.spin_direction)
     section = model.section
     fx = fy = fz = mx = my = mz = 0.0
     for strip in model.segments:
@@ -224,40 +270,54 @@ def segment_wrench(
         sx, sy, sz = strip.span_axis
         nz, ny = sy, -sz  # n = x X s = (0, -sz, sy)
         an = ay * ny + az * nz
-        free2 = ax * ax + an * an  # the section-plane speed squared without the slipstream
+        free2 = ax * ax + an * an  # the section-plane speed squared without the jet
         if strip.in_slipstream:
             ax -= dv
+            an += swirl * (y * nz - z * ny)  # the swirl (0, -Omega z, Omega y) along n
         v2 = ax * ax + an * an
         if v2 < 1e-12:
             if forces_out is not None:
                 forces_out.extend((0.0, 0.0, 0.0))
             continue
+        speed = math.sqrt(v2)
+        ca, sa = -ax / speed, -an / speed  # cos and sin of alpha
         alpha = math.atan2(-an, -ax)
         cl, cd, cm = section.coefficients(alpha)
-        if strip.jet_factor < 1.0:
-            # The slipstream's excess dynamic pressure lifts with the jet-momentum slope.
-            scale = (free2 + strip.jet_factor * (v2 - free2)) / v2
-            cl *= scale
-            cm *= scale
+        # The jet's share, e; none where the jet slows the flow (tail first through one's own
+        # slipstream: the vortex ring state, not modelled).
+        jet = (v2 - free2) / v2 if strip.in_slipstream and v2 > free2 else 0.0
+        k = strip.jet_factor
+        if jet > 0.0 and k < 1.0:
+            # The jet's share of the pressure's normal force turns no more than its slab's momentum.
+            cn = cl * ca + (cd - cd0) * sa
+            bound = 2.0 * math.pi * k * abs(sa * ca)
+            if abs(cn) > bound:
+                ratio = bound / abs(cn)
+                ct = (cd - cd0) * ca - cl * sa  # the pressure's chordwise part, aft positive
+                cn *= 1.0 - jet * (1.0 - ratio)
+                ct *= 1.0 - jet * (1.0 - ratio * ratio)  # toward the plate's normal as it binds
+                cl = cn * ca - ct * sa
+                cd = cd0 + cn * sa + ct * ca
+                cm *= 1.0 - jet * (1.0 - ratio)
+        flap = 0.0  # the jet's share of the control surface's lift coefficient
         if strip.surface != NO_SURFACE:
             delta = deflections[strip.surface]
             if delta != 0.0:
-                # The freestream's share of the dynamic pressure works like a flap on a wing at
-                # alpha (fading past stall); the slipstream's excess flows along the surface and
-                # keeps the paper's thin-airfoil increments (Eqs. 9, 15): exactly the hover
-                # model at zero airspeed.
-                jet = (v2 - free2) / v2 if strip.in_slipstream else 0.0
-                c = math.cos(alpha)
-                s = math.sin(alpha)
-                rr = alpha - math.pi * round(alpha / math.pi)  # from the nearer of 0 and 180 deg
-                attached = 1.0 - beard_sigma(rr, FLAP_STALL_RAD, FLAP_BLEND_PER_RAD)
-                de = strip.flap_effectiveness * delta
-                dm = strip.flap_moment_slope * delta
                 free = 1.0 - jet
-                cl += jet * cla * de + free * de * c * c * (attached * cla + 2.0 * (1.0 - attached))
-                cd += free * 2.0 * (1.0 - attached) * de * s * c
-                cm += jet * dm + free * dm * c * c * (attached + 2.0 * (1.0 - attached) / cla)
-        speed = math.sqrt(v2)
+                if free > 0.0:
+                    # The freestream's share: a flap on a wing at alpha, fading past stall.
+                    rr = alpha - math.pi * round(alpha / math.pi)  # from the nearer of 0 and 180 deg
+                    attached = 1.0 - beard_sigma(rr, FLAP_STALL_RAD, FLAP_BLEND_PER_RAD)
+                    de = free * strip.flap_effectiveness * delta
+                    dm = free * strip.flap_moment_slope * delta
+                    c2 = ca * ca
+                    cl += de * c2 * (attached * cla + 2.0 * (1.0 - attached))
+                    cd += 2.0 * (1.0 - attached) * de * sa * ca
+                    cm += dm * c2 * (attached + 2.0 * (1.0 - attached) / cla)
+                if jet > 0.0:
+                    # The jet's share: the flap-chord strip, its lift bounded by turning its slab.
+                    turned = 2.0 * strip.jet_thickness_m * abs(ca)  # the slab's axial mass flux
+                    flap = jet * delta * min(cla * strip.flap_chord_m, turned) / strip.chord_m
         qs = 0.5 * rho * v2 * strip.area_m2
         lift, drag = qs * cl / speed, qs * cd / speed
         # F = L (-an x + ax n) + D (ax x + an n), with n = (0, ny, nz).
@@ -271,6 +331,18 @@ def segment_wrench(
         mx += y * f_z - z * f_y + moment * sx
         my += z * f_x - x * f_z + moment * sy
         mz += x * f_y - y * f_x + moment * sz
+        if flap != 0.0:
+            lift = qs * flap / speed  # along Lhat, at the surface's quarter chord
+            g_x, g_n = -lift * an, lift * ax
+            g_y, g_z = g_n * ny, g_n * nz
+            xf = strip.flap_x_m
+            fx += g_x
+            fy += g_y
+            fz += g_z
+            mx += y * g_z - z * g_y
+            my += z * g_x - xf * g_z
+            mz += xf * g_y - y * g_x
+            f_x, f_y, f_z = f_x + g_x, f_y + g_y, f_z + g_z
         if forces_out is not None:
             forces_out.extend((f_x, f_y, f_z))
     return fx, fy, fz, mx, my, mz
@@ -290,15 +362,12 @@ def control_moments(
     :func:`segment_wrench` at zero body rates with the surfaces at ``deflections`` (left
     elevon, right elevon, rudder, rad), and the slopes (N m/rad) of the aileron about x, the
     elevator about y and the rudder about z, and the body force per radian of elevator
-    (N/rad: the paper's elevator is as much a force as a moment, Eq. 13), with
-    ``delta_e = (r + l) / 2`` and
-    ``delta_a = (r - l) / 2`` (:func:`tailsitter.aero.hover.elevons_from_aileron_elevator`).
-    Every strip's load is affine in its surface's deflection (the flap increments above are
-    linear in it at any alpha), so one step per control gives the slope exactly. At zero
-    airspeed the aileron's and elevator's slopes are the hover model's
-    (:func:`tailsitter.control.attitude.control_effectiveness`; the rudder's is 4% smaller, the
-    rudder counted where it is rather than over Eq. 16's full jet height); in the 10 m/s
-    cruise of the Fig. 7 path the freestream over the outer elevons makes them 5-8 times larger.
+    (N/rad), with ``delta_e = (r + l) / 2`` and ``delta_a = (r - l) / 2``
+    (:func:`tailsitter.aero.hover.elevons_from_aileron_elevator`). Every strip's load is affine
+    in its surface's deflection, so one step per control gives the slope exactly. Hovering at
+    the Pogo's weight in thrust the slopes are (-0.105, -0.70, +1.15) N m/rad, what the jet's
+    momentum allows (the paper's Sec. II gives (-0.91, -1.49, +2.73)); in the 10 m/s cruise the
+    freestream over the outer elevons makes them several times larger.
     """
     left, right, rudder = deflections
     zero = (0.0, 0.0, 0.0)

@@ -1,86 +1,172 @@
-"""Steady level flight with the full-envelope model: the speed, pitch, thrust and elevator trim.
+"""Steady straight flight with the full-envelope model: every equilibrium at a speed and climb.
 
-For a straight, wings-level flight at airspeed V along the horizon, pitch theta = alpha and
-the body velocity is ``(V cos alpha, 0, V sin alpha)``. The forces and the pitching moment in
-body axes must balance:
+Wings level, not rotating, at airspeed V along a flight path ``gamma`` above the horizon
+(still air), the body velocity is ``(V cos alpha, 0, V sin alpha)`` with alpha the angle of
+attack of the body x axis over the flight path (that of the wing outside the propeller jet)
+and the pitch ``theta = alpha + gamma``. Thrust T acts along x. The forces and the pitching
+moment in body axes balance:
 
     Fx_aero + T - m g sin(theta) = 0
-    Fz_aero + m g cos(theta)    = 0       (lift = weight, resolved in body axes)
-    My_aero                     = 0       (the elevons trim it)
+    Fz_aero + m g cos(theta)     = 0
+    My_aero                      = 0       (the elevons trim it)
 
-solved for (alpha, T, delta_e) by a damped Newton's method (finite-difference Jacobian,
-steps capped so that it cannot jump to another branch of the full-circle curves), started
-from thin-airfoil lift ``alpha = m g / (q S 2 pi)``. The
-aerodynamics are :func:`tailsitter.aero.segments.segment_wrench` (the slipstream over the
-inner segments included), so this is the equilibrium the 6-DOF simulation flies.
+with the loads of :func:`tailsitter.aero.segments.segment_wrench` (the jet over the inner
+strips included, both elevons at ``delta_e``): this is the equilibrium the 6-DOF simulation
+flies. There can be several (the same speed flown nose high on the thrust, or on the wing),
+so :func:`steady_flights` finds them all: at each alpha of a grid it solves the last two
+equations for delta_e (the loads are affine in it: exactly, from two evaluations) and the
+first for T (a fixed point: the thrust changes the loads only through the jet, weakly), and
+brackets the roots of what is left of the second, refining each by regula falsi. At rest
+(V = 0) the only equilibrium is nose up, ``theta = 90 deg``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-
-import numpy as np
+from collections.abc import Callable
 
 from tailsitter.aero.segments import SegmentModel, segment_wrench
 from tailsitter.params import VehicleParams
 
+ALPHA_GRID_RAD = (math.radians(-20.0), math.radians(120.0), math.radians(1.5))  # from, to, step
+ELEVATOR_STEP_RAD = 0.01  # the loads are affine in the deflection: any step gives the slope
+THRUST_TOLERANCE_N = 1e-10  # the thrust's fixed point
+ALPHA_TOLERANCE_RAD = 1e-10  # the roots' refinement
+_ZERO = (0.0, 0.0, 0.0)
 
-@dataclasses.dataclass(frozen=True)
-class LevelTrim:
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class SteadyFlight:
+    """One equilibrium: speed (m/s), flight path and angle of attack (rad), thrust (N), both
+    elevons' deflection (rad, trailing edge down positive) and the aerodynamic force across
+    (lift, up from the path) and along (drag, back along it) the flight path, N."""
+
     speed_m_s: float
-    alpha_rad: float  # = pitch above the horizon
+    flight_path_rad: float
+    alpha_rad: float
     thrust_n: float
-    delta_e_rad: float  # both elevons, trailing edge down positive
-    lift_n: float  # aerodynamic force perpendicular to the flight path (up)
-    drag_n: float  # aerodynamic force along the flight path (backward)
+    delta_e_rad: float
+    lift_n: float
+    drag_n: float
+
+    @property
+    def pitch_rad(self) -> float:
+        """The nose above the horizon: alpha + gamma, rad."""
+        return self.alpha_rad + self.flight_path_rad
 
 
-def _residual(
-    model: SegmentModel, params: VehicleParams, speed: float, alpha: float, thrust: float, delta_e: float
-) -> tuple[np.ndarray, tuple[float, ...]]:
-    velocity = (speed * math.cos(alpha), 0.0, speed * math.sin(alpha))
-    wrench = segment_wrench(
-        model, velocity, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), thrust, (delta_e, delta_e, 0.0)
-    )
-    fx, _, fz, _, my, _ = wrench
+def _balance(
+    params: VehicleParams, model: SegmentModel, speed: float, gamma: float, alpha: float
+) -> tuple[float, float, float, tuple[float, ...]]:
+    """At ``alpha``: the thrust and elevator that balance Fx and My, what is left of the z
+    balance (N), and the wrench there."""
     w = params.weight_n
-    return np.array([fx + thrust - w * math.sin(alpha), fz + w * math.cos(alpha), my]), wrench
+    theta = alpha + gamma
+    velocity = (speed * math.cos(alpha), 0.0, speed * math.sin(alpha))
+    step = (ELEVATOR_STEP_RAD, ELEVATOR_STEP_RAD, 0.0)
+
+    def excess(thrust: float) -> float:
+        """What the thrust falls short of the x balance with the elevator trimming My, N."""
+        base = segment_wrench(model, velocity, _ZERO, _ZERO, thrust, _ZERO)
+        moved = segment_wrench(model, velocity, _ZERO, _ZERO, thrust, step)
+        slope = (moved[4] - base[4]) / ELEVATOR_STEP_RAD
+        k = -base[4] / slope / ELEVATOR_STEP_RAD if slope != 0.0 else 0.0  # delta_e in steps
+        return w * math.sin(theta) - (base[0] + k * (moved[0] - base[0])) - thrust
+
+    # The thrust moves the loads only through the jet, weakly: secant steps from the fixed
+    # point's first one converge in a few.
+    t0 = w * math.sin(theta)
+    e0 = excess(t0)
+    t1 = t0 + e0
+    for _ in range(30):
+        e1 = excess(t1)
+        if abs(e1) <= THRUST_TOLERANCE_N or e1 == e0:
+            break
+        move = -e1 * (t1 - t0) / (e1 - e0)
+        t0, e0, t1 = t1, e1, t1 + min(max(move, -2.0 * abs(e1)), 2.0 * abs(e1))  # no leaps
+    thrust = t1
+    base = segment_wrench(model, velocity, _ZERO, _ZERO, thrust, _ZERO)
+    moved = segment_wrench(model, velocity, _ZERO, _ZERO, thrust, step)
+    slope = (moved[4] - base[4]) / ELEVATOR_STEP_RAD
+    k = -base[4] / slope / ELEVATOR_STEP_RAD if slope != 0.0 else 0.0
+    wrench = tuple(b + k * (m - b) for b, m in zip(base, moved, strict=True))
+    return wrench[2] + w * math.cos(theta), thrust, k * ELEVATOR_STEP_RAD, wrench
 
 
-def trim_level_flight(
+def _flight(
+    params: VehicleParams, model: SegmentModel, speed: float, gamma: float, alpha: float
+) -> SteadyFlight:
+    _, thrust, delta_e, (fx, _, fz, *_) = _balance(params, model, speed, gamma, alpha)
+    # The aerodynamic force resolved along (drag) and across (lift) the flight path.
+    c, s = math.cos(alpha), math.sin(alpha)
+    return SteadyFlight(speed, gamma, alpha, thrust, delta_e, fx * s - fz * c, -(fx * c + fz * s))
+
+
+def _refine(residual: Callable[[float], float], a: float, fa: float, b: float, fb: float) -> float:
+    """The root of ``residual`` bracketed by [a, b] (Illinois regula falsi)."""
+    side = 0
+    c = b
+    for _ in range(60):
+        if fb == 0.0 or abs(b - a) <= ALPHA_TOLERANCE_RAD:
+            return b
+        c = (fa * b - fb * a) / (fa - fb)
+        fc = residual(c)
+        if fc == 0.0:
+            return c
+        if (fc > 0.0) == (fb > 0.0):
+            b, fb = c, fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        else:
+            a, fa = c, fc
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        if abs(b - a) <= ALPHA_TOLERANCE_RAD:
+            break
+    return c
+
+
+def steady_flights(
     params: VehicleParams,
     model: SegmentModel,
     speed_m_s: float,
+    flight_path_rad: float = 0.0,
     *,
-    guess: tuple[float, float, float] | None = None,
-    tolerance: float = 1e-10,
-) -> LevelTrim:
-    """Solve for the level-flight trim at ``speed_m_s``; raises if Newton does not converge."""
-    if guess is None:
-        q = 0.5 * params.environment.air_density_kg_m3 * speed_m_s**2
-        guess = (params.weight_n / (q * params.wing.area_m2 * 2.0 * math.pi), 0.1 * params.weight_n, 0.0)
-    x = np.array(guess, dtype=float)
-    scale = np.array([1e-6, 1e-6, 1e-6])
-    max_step = np.array([math.radians(1.0), 0.2 * params.weight_n, math.radians(2.0)])
-    for _ in range(50):
-        r, _ = _residual(model, params, speed_m_s, *x)
-        if np.max(np.abs(r)) < tolerance:
-            break
-        jac = np.empty((3, 3))
-        for j in range(3):
-            dx = np.zeros(3)
-            dx[j] = scale[j]
-            jac[:, j] = (_residual(model, params, speed_m_s, *(x + dx))[0] - r) / scale[j]
-        step = np.linalg.solve(jac, r)
-        x = x - step * min(1.0, float(np.min(max_step / np.maximum(np.abs(step), 1e-300))))
-    else:
-        raise ValueError(f"no level-flight trim found at {speed_m_s} m/s")
-    if not (0.0 <= x[0] < math.pi / 2 and x[1] >= 0.0):
-        raise ValueError(f"no level-flight trim at {speed_m_s} m/s with positive thrust and alpha")
-    alpha, thrust, delta_e = (float(v) for v in x)
-    _, (fx, _, fz, _, _, _) = _residual(model, params, speed_m_s, alpha, thrust, delta_e)
-    # Aerodynamic force resolved along (drag) and across (lift) the horizontal flight path.
-    drag = -(fx * math.cos(alpha) + fz * math.sin(alpha))
-    lift = fx * math.sin(alpha) - fz * math.cos(alpha)
-    return LevelTrim(speed_m_s, alpha, thrust, delta_e, lift, drag)
+    alpha_grid_rad: tuple[float, float, float] = ALPHA_GRID_RAD,
+) -> tuple[SteadyFlight, ...]:
+    """Every equilibrium at ``speed_m_s`` on ``flight_path_rad`` with alpha on the grid's span,
+    in order of alpha; thrust and deflection as the balance needs them (not limited: the
+    caller judges them against the vehicle's limits), but for roots that would need the
+    elevons beyond 90 deg (where they lose their grip, the affine flap model means nothing)."""
+    if speed_m_s < 0.0:
+        raise ValueError(f"the speed must be >= 0, got {speed_m_s}")
+    if speed_m_s == 0.0:
+        return (_flight(params, model, 0.0, flight_path_rad, 0.5 * math.pi - flight_path_rad),)
+    lo, hi, step = alpha_grid_rad
+    n = max(1, round((hi - lo) / step))
+    flights = []
+    a0, r0 = lo, _balance(params, model, speed_m_s, flight_path_rad, lo)[0]
+    for i in range(1, n + 1):
+        a1 = lo + (hi - lo) * i / n
+        r1 = _balance(params, model, speed_m_s, flight_path_rad, a1)[0]
+        if r1 == 0.0 or (r0 > 0.0) != (r1 > 0.0):
+            alpha = _refine(
+                lambda a: _balance(params, model, speed_m_s, flight_path_rad, a)[0], a0, r0, a1, r1
+            )
+            flight = _flight(params, model, speed_m_s, flight_path_rad, alpha)
+            if abs(flight.delta_e_rad) < 0.5 * math.pi:
+                flights.append(flight)
+        a0, r0 = a1, r1
+    return tuple(flights)
+
+
+def trim_level_flight(params: VehicleParams, model: SegmentModel, speed_m_s: float) -> SteadyFlight:
+    """The wing-borne level flight at ``speed_m_s``: the equilibrium at the lowest positive
+    angle of attack; raises ValueError if there is none."""
+    for flight in steady_flights(params, model, speed_m_s):
+        if flight.alpha_rad > 0.0:
+            return flight
+    raise ValueError(f"no level flight at {speed_m_s} m/s with a positive angle of attack")

@@ -18,7 +18,9 @@ Trim (an addition to Eq. 27): the propeller's reaction torque (Eq. 2) needs a st
 aileron deflection, and Eq. 27 alone would hold it with a steady heading error (15 deg for
 the Pogo with the default gains). Both the torque and the aileron's power go with thrust
 (Eqs. 1-3), so the trim deflection ``-Mp / (dMx/d da)`` is the same at every thrust; the
-controller adds it as a feed-forward term (:func:`propeller_trim`).
+controller adds it as a feed-forward term (:func:`propeller_trim`). The gains and the trim are
+designed on a :class:`ControlPower`: the paper's hover model by default, or the full-envelope
+model's, whose jet-bound surfaces are weaker and whose swirl takes back the torque.
 
 Gain scheduling (optional): control power is proportional to Vs^2, i.e. to thrust (Eq. 3).
 With ``schedule_on_thrust`` both gains are multiplied by ``T_ref / T`` (capped to
@@ -38,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from tailsitter import quaternion as quat
 from tailsitter.aero.hover import elevons_from_aileron_elevator, hover_wrench
+from tailsitter.aero.segments import SegmentModel, control_moments
 from tailsitter.errors import FieldError
 from tailsitter.params import VehicleParams
 from tailsitter.state import Command, VehicleState
@@ -73,6 +76,41 @@ def propeller_trim(params: VehicleParams) -> float:
 
 
 @dataclasses.dataclass(frozen=True)
+class ControlPower:
+    """What the attitude loop is designed on, hovering at the weight in thrust: each channel's
+    moment per radian (N m/rad; every one scales with the thrust, through Vs^2, Eq. 3) and the
+    aileron deflection that cancels the rolling moment left at rest (rad).
+
+    Two aerodynamics, two answers: the paper's Sec. II (:meth:`hover_model`: the surfaces'
+    thin-airfoil strips; the whole propeller torque to trim) and the full-envelope model
+    (:meth:`full_model`: what the jet's momentum lets the surfaces do, about 0.11, 0.46 and
+    0.41 of the paper's; the swirl's return takes back the torque).
+    """
+
+    effectiveness: tuple[float, float, float]
+    aileron_trim_rad: float
+
+    @classmethod
+    def hover_model(cls, params: VehicleParams) -> ControlPower:
+        return cls(control_effectiveness(params, params.weight_n), propeller_trim(params))
+
+    @classmethod
+    def full_model(cls, params: VehicleParams, model: SegmentModel) -> ControlPower:
+        """:func:`tailsitter.aero.segments.control_moments` at rest at the weight in thrust."""
+        thrust = params.weight_n
+        moments, slopes, _ = control_moments(model, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), thrust, (0.0, 0.0, 0.0))
+        prop = params.propeller
+        reaction = -prop.spin_direction * prop.torque_coefficient * prop.diameter_m / prop.thrust_coefficient
+        return cls(slopes, -(moments[0] + reaction * thrust) / slopes[0])
+
+    def at_thrust(self, thrust_n: float, params: VehicleParams) -> tuple[float, float, float]:
+        """The effectiveness at another thrust, N m/rad (linear in it)."""
+        k = thrust_n / params.weight_n
+        b = self.effectiveness
+        return (b[0] * k, b[1] * k, b[2] * k)
+
+
+@dataclasses.dataclass(frozen=True)
 class AttitudeGains:
     """Diagonal gains of Eq. 27 per channel (aileron, elevator, rudder).
 
@@ -101,9 +139,13 @@ class AttitudeGains:
         natural_frequency_rad_s: tuple[float, float, float],
         damping_ratio: tuple[float, float, float],
         thrust_n: float | None = None,
+        *,
+        power: ControlPower | None = None,
     ) -> AttitudeGains:
-        """``k1 = 2 I w^2 / B``, ``k2 = 2 zeta w I / B`` at ``thrust_n`` (default: the weight)."""
-        b = control_effectiveness(params, params.weight_n if thrust_n is None else thrust_n)
+        """``k1 = 2 I w^2 / B``, ``k2 = 2 zeta w I / B`` at ``thrust_n`` (default: the weight),
+        B from ``power`` (default: the paper's hover model)."""
+        power = ControlPower.hover_model(params) if power is None else power
+        b = power.at_thrust(params.weight_n if thrust_n is None else thrust_n, params)
         inertia = params.mass.inertia_kg_m2
         k1 = tuple(2 * i * w * w / bb for i, w, bb in zip(inertia, natural_frequency_rad_s, b, strict=True))
         k2 = tuple(
@@ -180,10 +222,11 @@ class AttitudeController:
         ki: tuple[float, float, float] = (0.0, 0.0, 0.0),
         integral_limit_rad: float = 0.2,
         dt_s: float = 0.01,
+        power: ControlPower | None = None,
     ):
-        effectiveness = control_effectiveness(params, params.weight_n)
-        gains.check_signs(effectiveness)
-        AttitudeGains(ki, ki).check_signs(effectiveness)
+        power = ControlPower.hover_model(params) if power is None else power
+        gains.check_signs(power.effectiveness)
+        AttitudeGains(ki, ki).check_signs(power.effectiveness)
         if max_gain_scale < 1.0:
             raise ValueError("max_gain_scale must be >= 1")
         self.gains = gains
@@ -194,7 +237,7 @@ class AttitudeController:
         self._dt = dt_s
         self._reference_thrust = params.weight_n
         self._aileron_limit = params.elevons.deflection_limit_rad
-        self._aileron_trim = propeller_trim(params)
+        self._aileron_trim = power.aileron_trim_rad
         self._rudder_limit = params.rudder.deflection_limit_rad
         self.reset()
 
@@ -270,9 +313,10 @@ class AttitudeHold:
         *,
         rate_hz: float = 100.0,
         schedule_on_thrust: bool = False,
+        power: ControlPower | None = None,
     ):
         self.controller = AttitudeController(
-            params, gains, schedule_on_thrust=schedule_on_thrust, dt_s=1.0 / rate_hz
+            params, gains, schedule_on_thrust=schedule_on_thrust, dt_s=1.0 / rate_hz, power=power
         )
         self.desired = quat.normalize(desired)
         self.throttle = throttle

@@ -53,7 +53,7 @@ from numpy.typing import NDArray
 
 from tailsitter import quaternion as quat
 from tailsitter import schema
-from tailsitter.control.attitude import AttitudeController, AttitudeGains, mix_elevons
+from tailsitter.control.attitude import AttitudeController, AttitudeGains, ControlPower, mix_elevons
 from tailsitter.errors import FieldError
 from tailsitter.params import VehicleParams
 from tailsitter.state import Command, VehicleState
@@ -153,13 +153,14 @@ class HoverController:
         *,
         rate_hz: float = 100.0,
         schedule_on_thrust: bool = False,
+        power: ControlPower | None = None,
     ):
         self.params = params
         self.schedule = schedule
         self.position_gains = position
         self.altitude_gains = altitude
         self.attitude = AttitudeController(
-            params, attitude, schedule_on_thrust=schedule_on_thrust, dt_s=1.0 / rate_hz
+            params, attitude, schedule_on_thrust=schedule_on_thrust, dt_s=1.0 / rate_hz, power=power
         )
         self._rate_hz = rate_hz
         self._dt = 1.0 / rate_hz

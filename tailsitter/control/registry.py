@@ -13,7 +13,7 @@ from collections.abc import Callable
 from tailsitter import quaternion as quat
 from tailsitter.aero.sections import section_curves
 from tailsitter.aero.segments import SegmentModel
-from tailsitter.control.attitude import AttitudeGains, AttitudeHold
+from tailsitter.control.attitude import AttitudeGains, AttitudeHold, ControlPower
 from tailsitter.control.hover import HoverController, PositionGains
 from tailsitter.control.policy import Policy
 from tailsitter.control.trajectory import PointMass, TrajectoryGains
@@ -22,11 +22,22 @@ from tailsitter.params import VehicleParams
 from tailsitter.scenario import AttitudeDesign, Scenario
 
 
-def attitude_gains(design: AttitudeDesign, params: VehicleParams) -> AttitudeGains:
+def control_power(scenario: Scenario, params: VehicleParams) -> ControlPower:
+    """What the attitude loop is designed on: the scenario's own aerodynamics at hover."""
+    sim = scenario.simulation
+    if sim.aero == "full":
+        section = section_curves(sim.sections, reynolds=sim.reynolds)
+        return ControlPower.full_model(params, SegmentModel.from_vehicle(params, section))
+    return ControlPower.hover_model(params)
+
+
+def attitude_gains(design: AttitudeDesign, params: VehicleParams, power: ControlPower) -> AttitudeGains:
     """The gains a scenario asks for: given directly, or by pole placement at hover thrust."""
     if design.k1 is not None and design.k2 is not None:
         return AttitudeGains(design.k1, design.k2)
-    return AttitudeGains.pole_placement(params, design.natural_frequency_rad_s, design.damping_ratio)
+    return AttitudeGains.pole_placement(
+        params, design.natural_frequency_rad_s, design.damping_ratio, power=power
+    )
 
 
 def _hover(scenario: Scenario, params: VehicleParams) -> Policy:
@@ -37,14 +48,16 @@ def _hover(scenario: Scenario, params: VehicleParams) -> Policy:
         c.position.damping_ratio,
         math.radians(c.position.tilt_limit_deg),
     )
+    power = control_power(scenario, params)
     return HoverController(
         params,
         scenario.reference.schedule(),
         position,
         c.altitude,
-        attitude_gains(c.attitude, params),
+        attitude_gains(c.attitude, params, power),
         rate_hz=c.rate_hz,
         schedule_on_thrust=c.schedule_on_thrust,
+        power=power,
     )
 
 
@@ -52,13 +65,15 @@ def _attitude_hold(scenario: Scenario, params: VehicleParams) -> Policy:
     c = scenario.controller
     throttle = math.sqrt(params.weight_n / params.max_thrust_n)
     desired = quat.vertical(math.radians(scenario.reference.hold_heading_deg))
+    power = control_power(scenario, params)
     return AttitudeHold(
         params,
-        attitude_gains(c.attitude, params),
+        attitude_gains(c.attitude, params, power),
         desired,
         throttle,
         rate_hz=c.rate_hz,
         schedule_on_thrust=c.schedule_on_thrust,
+        power=power,
     )
 
 
@@ -71,7 +86,8 @@ def _trajectory(scenario: Scenario, params: VehicleParams) -> Policy:
     c = scenario.controller
     t = c.trajectory
     section = section_curves(scenario.simulation.sections, reynolds=scenario.simulation.reynolds)
-    attitude = attitude_gains(c.attitude, params)
+    power = control_power(scenario, params)
+    attitude = attitude_gains(c.attitude, params, power)
     lateral = LateralGains.pole_placement(
         params.environment.gravity_m_s2,
         t.lateral_natural_frequency_rad_s,
@@ -96,6 +112,7 @@ def _trajectory(scenario: Scenario, params: VehicleParams) -> Policy:
         hover_gains=hover_gains,
         transitions=c.transitions,
         pitch_rate_limit_rad_s=math.inf if t.pitch_rate_limit_rad_s is None else t.pitch_rate_limit_rad_s,
+        power=power,
     )
 
 

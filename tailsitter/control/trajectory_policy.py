@@ -19,7 +19,7 @@ from tailsitter import quaternion as quat
 from tailsitter import schema
 from tailsitter.aero.sections import SectionCurves
 from tailsitter.aero.segments import SegmentModel, control_moments
-from tailsitter.control.attitude import AttitudeController, AttitudeGains, control_effectiveness, mix_elevons
+from tailsitter.control.attitude import AttitudeController, AttitudeGains, ControlPower, mix_elevons
 from tailsitter.control.trajectory import (
     PointMass,
     TrajectoryGains,
@@ -201,6 +201,7 @@ class TrajectoryController:
         transitions: TransitionManeuvers | None = None,
         pitch_rate_limit_rad_s: float = math.inf,
         gain_scale_limits: tuple[float, float] = (0.1, 3.0),
+        power: ControlPower | None = None,
     ):
         if gains.ki_per_s3 != 0.0:
             raise ValueError("integral action is nose up only: give it in hover_gains, not gains")
@@ -220,11 +221,15 @@ class TrajectoryController:
         )
         self.pitch_rate_limit_rad_s = pitch_rate_limit_rad_s
         self.gain_scale_limits = gain_scale_limits
-        self.attitude = AttitudeController(params, attitude, ki=attitude_ki, dt_s=1.0 / rate_hz)
+        if power is None:
+            power = (
+                ControlPower.hover_model(params) if aero is None else ControlPower.full_model(params, aero)
+            )
+        self.attitude = AttitudeController(params, attitude, ki=attitude_ki, dt_s=1.0 / rate_hz, power=power)
         self._rate_hz = rate_hz
         self._max_thrust = params.max_thrust_n
         self._limit = params.elevons.deflection_limit_rad
-        self._design_effectiveness = control_effectiveness(params, params.weight_n)
+        self._design_effectiveness = power.effectiveness
         prop = params.propeller
         # Eqs. 1-2: the propeller's reaction torque on the airframe per newton of thrust, N m/N.
         self._torque_per_thrust = (
@@ -434,7 +439,11 @@ class TrajectoryController:
         moments, b, _ = control_moments(
             aero, state.body_velocity_m_s.tolist(), (0.0, 0.0, 0.0), state.thrust_n, (left, right, rudder)
         )
+        # The elevator and aileron that cancel the pitching and rolling moments at the measured
+        # state (the rolling one with the propeller's reaction: the swirl takes most of it back).
         cancel_e = 0.5 * (left + right) - moments[1] / b[1] if b[1] < 0.0 else 0.0
+        roll = moments[0] + self._torque_per_thrust * state.thrust_n
+        cancel_a = 0.5 * (right - left) - roll / b[0] if b[0] < 0.0 else 0.0
         consistent = True
         trim = moment = 0.0
         if self._mode == "landed":
@@ -504,7 +513,7 @@ class TrajectoryController:
             min(max(self._design_effectiveness[2] / b[2], lo), hi) if b[2] > 0.0 else hi,
         )
         feedforward = (
-            -self._torque_per_thrust * state.thrust_n / b[0] if b[0] < 0.0 else 0.0,
+            cancel_a,
             cancel_e,
             0.0,  # the fins' weathervane stability is kept
         )
@@ -617,7 +626,9 @@ def figure7_controller(
     ``path`` defaults to :func:`tailsitter.paths.figure7_path`.
     """
     g = params.environment.gravity_m_s2
-    attitude = AttitudeGains.pole_placement(params, (10.0, 10.0, 16.0), (0.8, 0.8, 0.8))
+    aero = SegmentModel.from_vehicle(params, section)
+    power = ControlPower.full_model(params, aero)
+    attitude = AttitudeGains.pole_placement(params, (10.0, 10.0, 16.0), (0.8, 0.8, 0.8), power=power)
     return TrajectoryController(
         params,
         figure7_path() if path is None else path,
@@ -627,9 +638,10 @@ def figure7_controller(
         LateralGains.pole_placement(g, 0.8, 0.9, math.radians(20.0)),
         heading_rad=heading_rad,
         rate_hz=rate_hz,
-        aero=SegmentModel.from_vehicle(params, section),
+        aero=aero,
         hover_gains=TrajectoryGains(kp_per_s2=0.64, kd_per_s=1.6, ki_per_s3=0.1),
         transitions=TransitionManeuvers(),
         pitch_rate_limit_rad_s=1.5,
         attitude_ki=(0.0, 0.5 * attitude.k1[1], 0.0),
+        power=power,
     )

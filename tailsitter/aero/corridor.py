@@ -1,0 +1,186 @@
+"""The transition corridor: where a vehicle can fly steadily between hover and cruise. Pure.
+
+For each speed and flight-path angle, :func:`tailsitter.aero.trim.steady_flights` gives every
+equilibrium of the full-envelope model; this module judges them against the vehicle's limits
+and keeps, per point, the one with the most margin:
+
+- the elevons' throw: ``|delta_e| <= deflection_limit_rad`` (the margin is what is left, and
+  the aileron and the attitude loop need some of it);
+- the thrust: ``0 <= T <= thrust_fraction * T_max`` (0.8 by default: the rest is the
+  attitude and height loops' authority);
+- the stall of the wing outside the jet, whose angle of attack is the flight's alpha
+  (margin ``alpha_stall - |alpha|``, negative when stalled): reported, not a limit, as
+  flying nose high on the thrust is stalled by design.
+
+A speed band with no equilibrium within the limits is a gap, and its reason is the limit the
+nearest equilibrium breaks: the elevator's throw (the stalled wing's nose-down moment against
+what the jet lets the elevons do), the thrust (too much, or less than none: a descent steeper
+than the drag can hold), or no equilibrium at all. This is the picture a
+tailsitter designer looks at first: ``tailsitter corridor`` draws it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tailsitter.aero.sections import SectionCurves
+from tailsitter.aero.segments import SegmentModel
+from tailsitter.aero.trim import SteadyFlight, steady_flights
+from tailsitter.params import VehicleParams
+
+THRUST_FRACTION = 0.8  # of the maximum: the steady flight leaves the rest to the loops
+REASONS = ("elevator throw", "thrust above the limit", "reverse thrust", "no equilibrium")
+
+
+@dataclasses.dataclass(frozen=True)
+class Limits:
+    """What a steady flight must stay within (rad, N) and the stall it is judged against."""
+
+    elevator_rad: float
+    max_thrust_n: float
+    thrust_fraction: float
+    stall_alpha_rad: float  # the section's lift peak
+
+    @classmethod
+    def from_vehicle(
+        cls, params: VehicleParams, section: SectionCurves, thrust_fraction: float = THRUST_FRACTION
+    ) -> Limits:
+        # The first lift peak from zero (the flat plate's second, near 45 deg, is not a stall).
+        grid = np.radians(np.linspace(0.0, 45.0, 4501))
+        cl = section.cl_array(grid)
+        falling = np.flatnonzero(np.diff(cl) < 0.0)
+        stall = float(grid[falling[0]]) if falling.size else float(grid[-1])
+        return cls(params.elevons.deflection_limit_rad, params.max_thrust_n, thrust_fraction, stall)
+
+    def throw_margin_rad(self, flight: SteadyFlight) -> float:
+        return self.elevator_rad - abs(flight.delta_e_rad)
+
+    def thrust_margin_n(self, flight: SteadyFlight) -> float:
+        """Distance to the nearer thrust limit, N (negative outside [0, fraction T_max])."""
+        return min(flight.thrust_n, self.thrust_fraction * self.max_thrust_n - flight.thrust_n)
+
+    def stall_margin_rad(self, flight: SteadyFlight) -> float:
+        return self.stall_alpha_rad - abs(flight.alpha_rad)
+
+    def feasible(self, flight: SteadyFlight) -> bool:
+        return self.throw_margin_rad(flight) >= 0.0 and self.thrust_margin_n(flight) >= 0.0
+
+    def breaks(self, flight: SteadyFlight) -> str:
+        """The limit ``flight`` breaks first (the throw before the thrust), or ""."""
+        if self.throw_margin_rad(flight) < 0.0:
+            return REASONS[0]
+        if flight.thrust_n < 0.0:
+            return REASONS[2]
+        if self.thrust_margin_n(flight) < 0.0:
+            return REASONS[1]
+        return ""
+
+
+@dataclasses.dataclass(frozen=True)
+class CorridorPoint:
+    """The equilibria at one speed and flight path, and the verdict on them."""
+
+    speed_m_s: float
+    flight_path_rad: float
+    flights: tuple[SteadyFlight, ...]
+    best: SteadyFlight | None  # the feasible one with the most throw margin, if any
+    reason: str  # "" when ``best`` exists, else one of REASONS
+
+
+def _judge(limits: Limits, flights: tuple[SteadyFlight, ...]) -> tuple[SteadyFlight | None, str]:
+    feasible = [f for f in flights if limits.feasible(f)]
+    if feasible:
+        return max(feasible, key=limits.throw_margin_rad), ""
+    if not flights:
+        return None, REASONS[3]
+
+    def shortfall(f: SteadyFlight) -> float:
+        # How far outside the limits, each normalised by its own scale.
+        return max(-limits.throw_margin_rad(f) / limits.elevator_rad, 0.0) + max(
+            -limits.thrust_margin_n(f) / limits.max_thrust_n, 0.0
+        )
+
+    return None, limits.breaks(min(flights, key=shortfall))
+
+
+@dataclasses.dataclass(frozen=True)
+class Corridor:
+    """Steady flights over speed for each flight-path angle."""
+
+    limits: Limits
+    flight_paths_rad: tuple[float, ...]
+    points: tuple[tuple[CorridorPoint, ...], ...]  # per flight path, per speed
+
+    def along(self, flight_path_rad: float) -> tuple[CorridorPoint, ...]:
+        return self.points[self.flight_paths_rad.index(flight_path_rad)]
+
+    def gaps(self, flight_path_rad: float) -> list[tuple[float, float, str]]:
+        """Runs of consecutive speeds without a feasible steady flight, for one reason:
+        (first, last, reason), m/s."""
+        runs: list[tuple[float, float, str]] = []
+        previous: CorridorPoint | None = None
+        for point in self.along(flight_path_rad):
+            if point.best is None:
+                if previous is not None and previous.best is None and previous.reason == point.reason:
+                    runs[-1] = (runs[-1][0], point.speed_m_s, point.reason)
+                else:
+                    runs.append((point.speed_m_s, point.speed_m_s, point.reason))
+            previous = point
+        return runs
+
+
+def transition_corridor(
+    params: VehicleParams,
+    model: SegmentModel,
+    speeds_m_s: Sequence[float] | NDArray[np.float64],
+    flight_paths_rad: Sequence[float] = (0.0,),
+    *,
+    limits: Limits | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Corridor:
+    """The steady flights of ``model`` at every speed for every flight-path angle."""
+    limits = Limits.from_vehicle(params, model.section) if limits is None else limits
+    rows = []
+    total, done = len(speeds_m_s) * len(flight_paths_rad), 0
+    for gamma in flight_paths_rad:
+        row = []
+        for speed in speeds_m_s:
+            flights = steady_flights(params, model, float(speed), float(gamma))
+            best, reason = _judge(limits, flights)
+            row.append(CorridorPoint(float(speed), float(gamma), flights, best, reason))
+            done += 1
+            if progress is not None:
+                progress(done, total)
+        rows.append(tuple(row))
+    return Corridor(limits, tuple(float(g) for g in flight_paths_rad), tuple(rows))
+
+
+def describe_corridor(corridor: Corridor) -> str:
+    """A table per flight path: the best steady flight at each speed, or the gap's reason."""
+    lim = corridor.limits
+    lines = [
+        f"limits: elevator +-{math.degrees(lim.elevator_rad):.1f} deg, thrust 0..{lim.thrust_fraction:g} x "
+        f"{lim.max_thrust_n:.2f} N, stall at alpha {math.degrees(lim.stall_alpha_rad):.1f} deg"
+    ]
+    for gamma, row in zip(corridor.flight_paths_rad, corridor.points, strict=True):
+        lines.append(f"flight path {math.degrees(gamma):+.0f} deg:")
+        lines.append("  speed m/s  pitch deg  alpha deg  thrust N  elevator deg  throw margin  stall margin")
+        for p in row:
+            if p.best is None:
+                lines.append(f"  {p.speed_m_s:9.2f}  no steady flight: {p.reason}")
+                continue
+            f = p.best
+            lines.append(
+                f"  {p.speed_m_s:9.2f}  {math.degrees(f.pitch_rad):9.1f}  {math.degrees(f.alpha_rad):9.1f}  "
+                f"{f.thrust_n:8.2f}  {math.degrees(f.delta_e_rad):12.1f}  "
+                f"{math.degrees(lim.throw_margin_rad(f)):12.1f}  "
+                f"{math.degrees(lim.stall_margin_rad(f)):12.1f}"
+            )
+        for first, last, reason in corridor.gaps(gamma):
+            lines.append(f"  gap {first:g}..{last:g} m/s: {reason}")
+    return "\n".join(lines)
