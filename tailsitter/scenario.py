@@ -64,7 +64,7 @@ The schema, table by table (every key optional unless marked required)::
     closing_speed_limit_m_s, hover_kp_per_s2, hover_kd_per_s, hover_ki_per_s3, pitch_rate_limit_rad_s
     attitude_integral_per_s = [0.5, 0.5, 0.5]   # per axis, times k1, per second
     [controller.transitions]       # the strip model's flight regimes (TransitionManeuvers)
-    wing_speed_m_s = 9.0, alpha_limit_deg = 9.0, rejoin_s = 120.0, ...
+    crossing_pitch_rate_rad_s = 1.25, throw_fraction = 0.9, alpha_limit_deg = 9.0, ...
 
     [record]
     rate_hz = 100.0                # default: every control tick
@@ -85,8 +85,8 @@ from tailsitter import quaternion as quat
 from tailsitter import resources, schema
 from tailsitter.aero.sections import available_reynolds
 from tailsitter.control.hover import AltitudeGains
+from tailsitter.control.regimes import TransitionManeuvers
 from tailsitter.control.trajectory import TrajectoryGains
-from tailsitter.control.trajectory_policy import TransitionManeuvers
 from tailsitter.errors import FieldError, InputError
 from tailsitter.params import VehicleParams, load_vehicle, with_overrides
 from tailsitter.paths import LongitudinalPath, path_from_tables

@@ -198,6 +198,6 @@ def test_strip_model_generator_needs_the_full_aerodynamics(tmp_path: Path) -> No
         InputError, match=r"controller\.trajectory\.hover_ki_per_s3: expected less than .* 1\.024"
     ):
         load_scenario(path)
-    path = _edited(tmp_path, "rejoin_s = 120.0", "rejoin_s = -1.0", source)
-    with pytest.raises(InputError, match=r"controller\.transitions\.rejoin_s: expected a number > 0"):
+    path = _edited(tmp_path, "throw_fraction = 0.8", "throw_fraction = 1.5", source)
+    with pytest.raises(InputError, match=r"controller\.transitions\.throw_fraction: expected a number .*<= 1"):
         load_scenario(path)

@@ -34,6 +34,7 @@ from tailsitter.aero.trim import SteadyFlight, steady_flights
 from tailsitter.params import VehicleParams
 
 THRUST_FRACTION = 0.8  # of the maximum: the steady flight leaves the rest to the loops
+SPEED_RESOLUTION_M_S = 0.02  # of the gap's ends
 REASONS = ("elevator throw", "thrust above the limit", "reverse thrust", "no equilibrium")
 
 
@@ -184,3 +185,77 @@ def describe_corridor(corridor: Corridor) -> str:
         for first, last, reason in corridor.gaps(gamma):
             lines.append(f"  gap {first:g}..{last:g} m/s: {reason}")
     return "\n".join(lines)
+
+
+@dataclasses.dataclass(frozen=True)
+class GapEnds:
+    """Where the two branches of steady flight stop on one flight path: the fastest nose-high
+    flight on the thrust (the outer wing stalled) and the slowest wing-borne one (attached),
+    each within the limits with the margins asked for."""
+
+    flight_path_rad: float
+    thrust_borne: SteadyFlight
+    wing_borne: SteadyFlight
+
+
+def gap_ends(
+    params: VehicleParams,
+    model: SegmentModel,
+    flight_path_rad: float,
+    *,
+    limits: Limits | None = None,
+    throw_fraction: float = 0.9,
+    stall_margin_rad: float = math.radians(1.5),
+    max_speed_m_s: float = 15.0,
+) -> GapEnds | None:
+    """The ends of the corridor's gap on ``flight_path_rad``, or None where the branches meet.
+
+    A steady flight counts on the thrust-borne branch with alpha past the stall, on the
+    wing-borne one with ``0 < alpha <= stall - stall_margin_rad``; either within
+    ``throw_fraction`` of the throw (the rest for the attitude loop) and the thrust limits.
+    Each branch's end is found stepping 0.5 m/s out from its far end (hover, ``max_speed_m_s``),
+    then by bisection to :data:`SPEED_RESOLUTION_M_S` (each branch is taken to be one run of
+    speeds, as it is for the Pogo).
+    """
+    limits = Limits.from_vehicle(params, model.section) if limits is None else limits
+    stall = limits.stall_alpha_rad
+    throw = throw_fraction * limits.elevator_rad
+    top = limits.thrust_fraction * limits.max_thrust_n
+
+    def best(speed: float, grid: tuple[float, float, float], attached: bool) -> SteadyFlight | None:
+        ok = [
+            f
+            for f in steady_flights(params, model, speed, flight_path_rad, alpha_grid_rad=grid)
+            if abs(f.delta_e_rad) <= throw
+            and 0.0 <= f.thrust_n <= top
+            and ((0.0 < f.alpha_rad <= stall - stall_margin_rad) if attached else f.alpha_rad > stall)
+        ]
+        return max(ok, key=lambda f: abs(f.alpha_rad) if not attached else -abs(f.delta_e_rad), default=None)
+
+    nose_high = (stall, math.radians(120.0), math.radians(1.5))
+    wing = (math.radians(-5.0), stall, math.radians(0.5))
+
+    def end(
+        start: float, step: float, grid: tuple[float, float, float], attached: bool
+    ) -> SteadyFlight | None:
+        good = best(start, grid, attached)
+        if good is None:
+            return None
+        inside, outside = start, start + step
+        while 0.0 <= outside <= max_speed_m_s and best(outside, grid, attached) is not None:
+            inside, outside = outside, outside + step
+        if not 0.0 <= outside <= max_speed_m_s:
+            return best(inside, grid, attached)
+        while abs(outside - inside) > SPEED_RESOLUTION_M_S:
+            mid = 0.5 * (inside + outside)
+            if best(mid, grid, attached) is not None:
+                inside = mid
+            else:
+                outside = mid
+        return best(inside, grid, attached)
+
+    low = end(0.0, 0.5, nose_high, attached=False) if flight_path_rad < 0.5 * math.pi else None
+    high = end(max_speed_m_s, -0.5, wing, attached=True)
+    if low is None or high is None or low.speed_m_s >= high.speed_m_s:
+        return None
+    return GapEnds(flight_path_rad, low, high)

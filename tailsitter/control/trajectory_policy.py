@@ -2,9 +2,10 @@
 
 Each tick :class:`TrajectoryController` reads the state in the path's vertical plane, asks a
 generator of :mod:`tailsitter.control.trajectory` for thrust and pitch (the paper's point
-mass, or the plant's own strip model with the flight regimes of
-:class:`TransitionManeuvers`), turns the pitch into Eq. 47's quaternion with a cross-track
-bank (:class:`LateralGains`), and closes the attitude loop of Eqs. 25-27.
+mass, or the plant's own strip model in the regimes of :mod:`tailsitter.control.regimes`,
+along a reference that crosses the transition corridor's gaps in dashes,
+:mod:`tailsitter.control.transition_plan`), turns the pitch into Eq. 47's quaternion with a
+cross-track bank (:class:`LateralGains`), and closes the attitude loop of Eqs. 25-27.
 :func:`figure7_controller` is the tuned policy of the 6-DOF Fig. 7 flight. Frames and units
 are those of :mod:`tailsitter.control.trajectory` (x along the heading, z up, m, s, rad).
 """
@@ -16,10 +17,12 @@ import math
 from collections.abc import Mapping
 
 from tailsitter import quaternion as quat
-from tailsitter import schema
+from tailsitter.aero.corridor import GapEnds, Limits, gap_ends
 from tailsitter.aero.sections import SectionCurves
 from tailsitter.aero.segments import SegmentModel, control_moments
+from tailsitter.aero.trim import SteadyFlight, steady_flights
 from tailsitter.control.attitude import AttitudeController, AttitudeGains, ControlPower, mix_elevons
+from tailsitter.control.regimes import MODES, RegimeMachine, TransitionManeuvers
 from tailsitter.control.trajectory import (
     PointMass,
     TrajectoryGains,
@@ -30,9 +33,9 @@ from tailsitter.control.trajectory import (
     strip_command,
     trimmed_loads,
 )
-from tailsitter.errors import FieldError
+from tailsitter.control.transition_plan import BranchTable, CorridorReference, plan_crossings
 from tailsitter.params import VehicleParams
-from tailsitter.paths import LongitudinalPath, PathSample, figure7_path, rejoin
+from tailsitter.paths import LongitudinalPath, PathSample, figure7_path
 from tailsitter.state import Command, VehicleState
 
 
@@ -58,103 +61,11 @@ class LateralGains:
 
 
 HOVER_PITCH_RAD = 0.5 * math.pi  # nose up
-REST_SPEED_M_S = 0.05  # a path slower than this along x has come to rest
 INTEGRAL_LIMIT_M_S2 = 2.0  # the nose-up integral's authority per axis (the altitude PID's cap)
-PULL_UP_EXIT_MARGIN_M_S = 0.5  # the pull-up ends this close above its end speed (it bleeds to it)
-STOP_LOOKAHEAD_S = 120.0  # how far ahead the path is searched for its next stop
-
-# The flight regimes of the 6-DOF policy (:class:`TransitionManeuvers`); telemetry ``mode`` is
-# the index in this tuple.
-MODES = ("vertical", "tip_over", "wing", "pull_up", "landed")
-
-
-@dataclasses.dataclass(frozen=True)
-class TransitionManeuvers:
-    """How the 6-DOF policy gets between nose-up and wing-borne flight, and its envelope.
-
-    Why manoeuvres at all: between ~3 and ~7.5 m/s the Pogo of ``models/pogo.toml`` has no
-    trimmed level flight. Its wing is stalled there whatever the pitch (it lifts its weight
-    at attached angles only above the trimmed stall speed, 7.6 m/s: trimmed CL peaks at 10 deg
-    of alpha), the stalled wing's centre of pressure lies 15-20 cm behind the CM, and holding
-    its nose-down moment takes nose-up elevon whose force, 13 N per N m (Eq. 13 against
-    Eq. 14), pushes the vehicle belly-ward harder than the wing drags it: there is no pitch
-    at which force and moment both balance (at 4 m/s the moment-trimmed vehicle accelerates
-    at 7.7 m/s^2 or more whatever its pitch and thrust). Eqs. 43-46 cannot be inverted there,
-    so the policy does not try: it crosses that speed band in about a second, as a pilot
-    tips a tailsitter over, and rejoins the generator on either side.
-
-    - ``vertical``: nose up (hover, climb, descent) under the generator, tilt within
-      ``tilt_limit_deg`` of vertical, position errors closed at most at
-      ``hover_closing_speed_m_s`` (translating belly- or back-first above ~2 m/s the wing's
-      moment outgrows the elevons).
-    - ``tip_over``: once the path moves forward faster than ``tip_over_start_speed_m_s`` and
-      accelerates, the pitch ramps down at ``tip_over_rate_rad_s`` to ``tip_over_pitch_deg``
-      (no lower than the elevons can trim with ``trim_margin`` of their throw) while the thrust
-      holds the height, until the airspeed reaches ``wing_speed_m_s``.
-    - ``wing``: the generator, the angle of attack within ``alpha_limit_deg`` of the flight
-      path (below the trimmed-lift maximum: no stall), the pitch above
-      ``wing_pitch_floor_deg`` (no dive) and the airspeed above ``speed_floor_m_s`` whatever
-      the along-track error.
-    - ``pull_up``: when the path decelerates to rest and its stopping point is
-      ``pull_up_distance_m`` ahead, the wing pulls up at ``alpha_limit_deg`` (the pitch
-      rising at most at ``pull_up_rate_rad_s``) into a vertical climb, the thrust holding the
-      entry speed until the flight path is ``pull_up_keep_deg`` above the horizon, then
-      bleeding it to ``pull_up_end_speed_m_s``; then (pitch within ``alpha_limit_deg`` of
-      vertical, speed within :data:`PULL_UP_EXIT_MARGIN_M_S` of the end speed) ``vertical``
-      again, hovering where the pull-up ended until the path is at rest and rejoining it over
-      ``rejoin_s`` (:func:`rejoin`; its peak rate stays below the descent speed where
-      hovering stays stable). The path's next stop is looked for :data:`STOP_LOOKAHEAD_S` ahead.
-    - ``landed``: on the ground (no higher than ``touchdown_height_m`` above the start) while
-      the path, within ``landing_height_m`` of the ground, is not climbing: the vehicle
-      stands, nose up, motor off, until the path climbs away (the take-off of Fig. 7, whose
-      first seconds hover at ground level, starts here too). Without it the position loop
-      slides the feet and tips the vehicle over on touching down early.
-    """
-
-    tip_over_start_speed_m_s: float = schema.spec(0.5, gt=0.0)
-    wing_speed_m_s: float = schema.spec(9.0, gt=0.0)
-    tip_over_rate_rad_s: float = schema.spec(1.25, gt=0.0, le=10.0)
-    tip_over_pitch_deg: float = schema.spec(8.6, ge=-30.0, lt=90.0)
-    alpha_limit_deg: float = schema.spec(9.0, gt=0.0, lt=90.0)
-    wing_pitch_floor_deg: float = schema.spec(-10.0, ge=-90.0, le=0.0)
-    speed_floor_m_s: float = schema.spec(9.0, gt=0.0)
-    pull_up_distance_m: float = schema.spec(18.0, gt=0.0)
-    pull_up_rate_rad_s: float = schema.spec(1.0, gt=0.0, le=10.0)
-    pull_up_keep_deg: float = schema.spec(60.0, ge=0.0, lt=90.0)
-    pull_up_end_speed_m_s: float = schema.spec(3.0, gt=0.0)
-    tilt_limit_deg: float = schema.spec(15.0, gt=0.0, lt=90.0)
-    hover_closing_speed_m_s: float = schema.spec(1.0, gt=0.0)
-    rejoin_s: float = schema.spec(120.0, gt=0.0)
-    trim_margin: float = schema.spec(0.8, gt=0.0, le=1.0)
-    touchdown_height_m: float = schema.spec(0.05, ge=0.0)
-    landing_height_m: float = schema.spec(2.0, ge=0.0)
-
-    def __post_init__(self) -> None:
-        if not self.speed_floor_m_s >= self.wing_speed_m_s > self.pull_up_end_speed_m_s:
-            raise FieldError(
-                "wing_speed_m_s", "need speed_floor_m_s >= wing_speed_m_s > pull_up_end_speed_m_s"
-            )
-
-    # Angles are given in degrees (as everywhere in a scenario file); the policy uses radians.
-    @property
-    def tip_over_pitch_rad(self) -> float:
-        return math.radians(self.tip_over_pitch_deg)
-
-    @property
-    def alpha_limit_rad(self) -> float:
-        return math.radians(self.alpha_limit_deg)
-
-    @property
-    def wing_pitch_floor_rad(self) -> float:
-        return math.radians(self.wing_pitch_floor_deg)
-
-    @property
-    def pull_up_keep_rad(self) -> float:
-        return math.radians(self.pull_up_keep_deg)
-
-    @property
-    def tilt_limit_rad(self) -> float:
-        return math.radians(self.tilt_limit_deg)
+MIN_SINE = 0.1  # a dash's height-holding thrust divides by sin(pitch): not below this
+# Nose high, the corridor's steady flight is looked up for references faster than this, on
+# flight paths shallower than this (vertical climbs and descents are hover).
+MIN_TABLED_SPEED_M_S, TABLED_CLIMB_RAD = 1.0, math.radians(60.0)
 
 
 class TrajectoryController:
@@ -173,15 +84,18 @@ class TrajectoryController:
 
     - ``aero=None``: the paper's, :func:`consistent_command` on the point mass ``model``.
     - ``aero`` given (the plant's strip model): :func:`strip_command`, Eqs. 43-46 with the
-      plant's own trimmed loads, the flight regimes of ``transitions``
-      (:class:`TransitionManeuvers`; ``hover_gains`` nose up, ``gains`` wing-borne), and an
-      attitude loop made uniform over the envelope: its gains scaled by the design control
-      effectiveness over the present one (:func:`tailsitter.aero.segments.control_moments`,
-      within ``gain_scale_limits``: the elevons work 5-8 times harder at 10 m/s than in hover),
-      the elevator cancelling the aerodynamic pitching moment at the measured state (the loop
-      then places the poles of a rigid body), the aileron the propeller's torque, and the
-      command's pitch rate fed forward. The pitch command moves at most at
-      ``pitch_rate_limit_rad_s`` outside the manoeuvres.
+      plant's own trimmed loads (the corridor's equilibrium with the reference's acceleration),
+      along the path with its corridor gaps crossed in dashes (:func:`plan_crossings`, the
+      branch ends read off the corridor with ``transitions``' margins), in the regimes of
+      :class:`~tailsitter.control.regimes.RegimeMachine` (``hover_gains`` nose up, ``gains``
+      wing-borne), and an attitude loop made uniform over the envelope: its gains scaled by the
+      design control effectiveness over the present one
+      (:func:`tailsitter.aero.segments.control_moments`, within ``gain_scale_limits``: the
+      elevons work several times harder at 10 m/s than in hover), the elevator and the
+      aileron cancelling the aerodynamic pitching and rolling moments at the measured state
+      (the loop then places the poles of a rigid body), and the command's pitch rate fed
+      forward. The pitch command moves at most at ``pitch_rate_limit_rad_s`` outside the
+      dashes.
     """
 
     def __init__(
@@ -237,25 +151,68 @@ class TrajectoryController:
         )
         self._along = (math.cos(heading_rad), math.sin(heading_rad))
         self._origin: tuple[float, float, float] | None = None
+        ts = self.transitions
+        if aero is not None:
+            limits = Limits.from_vehicle(params, aero.section)
+
+            def ends(gamma: float) -> GapEnds | None:
+                assert aero is not None
+                return gap_ends(
+                    params,
+                    aero,
+                    gamma,
+                    limits=limits,
+                    throw_fraction=ts.throw_fraction,
+                    stall_margin_rad=ts.stall_margin_rad,
+                )
+
+            def flight(gamma: float, speed: float) -> SteadyFlight | None:
+                assert aero is not None
+                ok = [f for f in steady_flights(params, aero, speed, gamma) if limits.feasible(f)]
+                return max(ok, key=limits.throw_margin_rad, default=None)
+
+            self.branches = BranchTable(ends, flight)
+        else:
+            self.branches = BranchTable(lambda gamma: None)
+        crossings = (
+            plan_crossings(
+                path,
+                self.branches,
+                ts.crossing_pitch_rate_rad_s,
+                pull_up_speed_ratio=ts.pull_up_speed_ratio,
+                wing_speed_ratio=ts.wing_speed_ratio,
+                gravity_m_s2=model.gravity_m_s2,
+            )
+            if aero
+            else ()
+        )
+        self.reference = CorridorReference(path, crossings)
+        self.regimes = RegimeMachine(ts, crossings, self.branches.steady)
+        # Nose high, the pitch may go as low as the thrust-borne branch reaches (less a margin).
+        lowest = min((e.thrust_borne.pitch_rad for e in self.branches.computed), default=math.inf)
+        self._nose_up_floor = min(HOVER_PITCH_RAD - ts.tilt_limit_rad, lowest) - ts.branch_pitch_margin_rad
         self.reset()
 
     @property
     def rate_hz(self) -> float:
         return self._rate_hz
 
+    @property
+    def mode(self) -> str:
+        return self.regimes.mode
+
     def reset(self) -> None:
         self.attitude.reset()
+        self.regimes.reset()
         self._origin = None
         self._pitch_guess = HOVER_PITCH_RAD  # where the next root search starts
         self._pitch_out = HOVER_PITCH_RAD  # the (rate-limited) command of the last tick
+        self._dash_from = HOVER_PITCH_RAD  # the pitch the present dash started from
+        self._entry_speed = 0.0  # the airspeed the present dash started at
+        self._bleeding = False  # a pull-up has reached its climb and is bleeding its speed
         self._last_step = 0.0
         self._thrust = self.model.mass_kg * self.model.gravity_m_s2
-        self._mode = "vertical"
-        self._integrated_mode = self._mode  # the regime the attitude integral belongs to
-        self._entry_speed = 0.0
-        self._stop_x: float | None = None
-        self._hold: tuple[float, float] | None = None
-        self._rejoin: tuple[tuple[float, float], float] | None = None
+        self._integrated_mode = self.regimes.mode  # the regime the attitude integral belongs to
         self._error_integral = (0.0, 0.0)  # nose up: the integral of (x, z) - reference, m s
         self._achieved = True  # the last command did what the generator asked (no clamp)
         self._telemetry: dict[str, float] = {}
@@ -277,30 +234,40 @@ class TrajectoryController:
         nose = quat.body_to_ned(state.attitude)[:, 0]
         pitch = math.atan2(-nose[2], nose[0] * c + nose[1] * s)
         on_path = self.path.sample(time_s)  # the path itself, sampled once per tick
-        if self.aero is not None:  # the regime first: it decides the reference (hold, rejoin)
-            self._next_mode(on_path, (x, z), math.hypot(x_dot, z_dot))
-        reference = self._reference(on_path)
         extra: dict[str, float] = {}
         scales: tuple[float, float, float] | None = None
         feedforward: tuple[float, float, float] | None = None
         if self.aero is None:
+            reference = on_path
             command = consistent_command(
                 self.model, self.gains, (x, z), (x_dot, z_dot), reference, self._pitch_guess
             )
             pitch_root, thrust_cmd, alpha = command.pitch_command_rad, command.thrust_n, command.alpha_rad
             self._pitch_guess = pitch_root
         else:
+            reference = self.reference.sample(time_s)
+            mode = self.regimes.update(on_path, reference, z, math.hypot(x_dot, z_dot))
+            if mode != self._integrated_mode:
+                # A dash starts from the pitch commanded last and hands its own on to the generator.
+                self._pitch_guess = self._dash_from = self._pitch_out
+                self._entry_speed = math.hypot(x_dot, z_dot)
+                self._bleeding = False
             pitch_root, thrust_cmd, scales, feedforward, extra = self._strip_policy(
-                state, reference, (x, z), (x_dot, z_dot)
+                time_s, pitch, state, reference, (x, z), (x_dot, z_dot)
             )
             alpha = angle_of_attack(pitch_root, x_dot, z_dot)
-        # Rate-limit the command the attitude loop sees (the manoeuvres are ramps already).
-        manoeuvre = self._mode in ("tip_over", "pull_up")
-        limit = (math.inf if manoeuvre else self.pitch_rate_limit_rad_s) / self._rate_hz
+        # Rate-limit the command the attitude loop sees (the dashes are ramps already).
+        dash = self.regimes.crossing is not None
+        limit = (math.inf if dash else self.pitch_rate_limit_rad_s) / self._rate_hz
         step = min(max(pitch_root - self._pitch_out, -limit), limit)
         self._pitch_out += step
         pitch_cmd = self._pitch_out
-        pitch_rate = step * self._rate_hz if self.aero is not None else 0.0
+        if self.aero is None:
+            pitch_rate = 0.0
+        elif self.regimes.mode == "tip_over" and self.regimes.crossing is not None:
+            pitch_rate = self.regimes.crossing.pitch_at(time_s, self._dash_from)[1]
+        else:
+            pitch_rate = step * self._rate_hz
         lat = self.lateral
         bank = -(lat.k_rad_per_m * y + lat.kv_rad_per_m_s * y_dot)
         bank = min(max(bank, -lat.limit_rad), lat.limit_rad)
@@ -311,9 +278,10 @@ class TrajectoryController:
         )
         # The integral (the servos' sag under the wing-borne hinge loads) works wing-borne only,
         # from zero at each regime change: it must not carry one regime's trim into the next.
-        if self.aero is not None and self._mode != self._integrated_mode:
+        mode = self.regimes.mode
+        if self.aero is not None and mode != self._integrated_mode:
             self.attitude.reset()
-            self._integrated_mode = self._mode
+            self._integrated_mode = mode
         # Eq. 47's attitude pitches about body y, so the command's pitch rate is q.
         out = self.attitude(
             state,
@@ -321,17 +289,17 @@ class TrajectoryController:
             channel_scales=scales,
             feedforward_rad=feedforward,
             desired_rates_rad_s=(0.0, pitch_rate, 0.0),
-            integrate=self.aero is None or self._mode == "wing",
+            integrate=self.aero is None or mode == "wing",
         )
         left, right = mix_elevons(out.delta_a_rad, out.delta_e_rad, self._limit)
         rudder = out.delta_r_rad
-        if self._mode == "landed":
+        if self.aero is not None and mode == "landed":
             # Standing, motor off, the surfaces have no slipstream to work in; held neutral,
             # their servos do not rock the airframe on its feet (their reaction would).
             left = right = rudder = 0.0
         throttle = min(math.sqrt(max(thrust_cmd, 0.0) / self._max_thrust), 1.0)
         # Commands and errors are the path's (what Fig. 7 plots); the reference the generator
-        # tracks (the path, or after a pull-up its hold and rejoin) is x_ref_m, z_ref_m.
+        # tracks (the path, with its dashes across the corridor's gaps) is x_ref_m, z_ref_m.
         xp, zp = on_path.position_m
         xd, zd = reference.position_m
         self._telemetry = {
@@ -356,69 +324,10 @@ class TrajectoryController:
         }
         return Command(throttle, left, right, rudder)
 
-    def _reference(self, on_path: PathSample) -> PathSample:
-        """The path, or, after a pull-up, where it ended (while the path still slides on), then
-        the path again through :func:`rejoin`."""
-        reference, time_s = on_path, on_path.time_s
-        if self._hold is not None:
-            if abs(reference.velocity_m_s[0]) > REST_SPEED_M_S:
-                return PathSample(time_s, self._hold, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
-            px, pz = reference.position_m
-            self._rejoin = ((self._hold[0] - px, self._hold[1] - pz), time_s)
-            self._hold = None
-        if self._rejoin is not None:
-            reference = rejoin(reference, self._rejoin[0], self._rejoin[1], self.transitions.rejoin_s)
-        return reference
-
-    def _next_mode(self, path: PathSample, position: tuple[float, float], speed: float) -> None:
-        """The regime changes of :class:`TransitionManeuvers` (on the path itself, not a rejoin)."""
-        ts = self.transitions
-        time_s = path.time_s
-        forward, accel = path.velocity_m_s[0], path.acceleration_m_s2[0]
-        on_ground = position[1] <= ts.touchdown_height_m and path.velocity_m_s[1] <= 0.0
-        if self._mode == "vertical" and on_ground and path.position_m[1] <= ts.landing_height_m:
-            self._mode = "landed"  # down near the path's end (or its start): stand, motor off
-        elif self._mode == "landed":
-            if path.velocity_m_s[1] > 0.0:
-                self._mode = "vertical"  # the path climbs away: take off
-                self._pitch_guess = self._pitch_out = HOVER_PITCH_RAD
-        elif self._mode == "vertical":
-            if forward > ts.tip_over_start_speed_m_s and accel > 0.0 and speed < ts.wing_speed_m_s:
-                self._mode = "tip_over"
-        elif self._mode == "tip_over":
-            if speed >= ts.wing_speed_m_s:
-                self._mode = "wing"
-                self._pitch_guess = self._pitch_out
-        elif self._mode == "wing":
-            if accel >= 0.0:
-                self._stop_x = None  # not decelerating (any more): no stop to aim the pull-up at
-            else:
-                if self._stop_x is None:
-                    self._stop_x = self._stop_position(time_s)
-                if self._stop_x - position[0] <= ts.pull_up_distance_m:
-                    self._mode = "pull_up"
-                    self._entry_speed = speed
-        elif (
-            self._pitch_out >= HOVER_PITCH_RAD - ts.alpha_limit_rad
-            and speed <= ts.pull_up_end_speed_m_s + PULL_UP_EXIT_MARGIN_M_S
-        ):
-            self._mode = "vertical"  # the pull-up has ended in a slow vertical climb
-            self._pitch_guess = self._pitch_out
-            self._stop_x = None
-            self._hold = position
-
-    def _stop_position(self, time_s: float) -> float:
-        """Where the path next comes to rest along x, m (sampled ahead every 0.1 s)."""
-        t, end = time_s, time_s + STOP_LOOKAHEAD_S
-        while t < end:
-            sample = self.path.sample(t)
-            if abs(sample.velocity_m_s[0]) < REST_SPEED_M_S:
-                return sample.position_m[0]
-            t += 0.1
-        return self.path.sample(end).position_m[0]
-
     def _strip_policy(
         self,
+        time_s: float,
+        pitch: float,
         state: VehicleState,
         reference: PathSample,
         position: tuple[float, float],
@@ -429,6 +338,7 @@ class TrajectoryController:
         aero = self.aero
         assert aero is not None  # only called with the strip model
         ts = self.transitions
+        mode = self.regimes.mode
         m, g = self.model.mass_kg, self.model.gravity_m_s2
         x_dot, z_dot = velocity
         speed = math.hypot(x_dot, z_dot)
@@ -446,39 +356,59 @@ class TrajectoryController:
         cancel_a = 0.5 * (right - left) - roll / b[0] if b[0] < 0.0 else 0.0
         consistent = True
         trim = moment = 0.0
-        if self._mode == "landed":
+        crossing = self.regimes.crossing
+        if mode == "landed":
             pitch_root, thrust = HOVER_PITCH_RAD, 0.0
             self._pitch_guess = pitch_root
-        elif self._mode == "tip_over":
-            target = max(self._pitch_out - ts.tip_over_rate_rad_s / self._rate_hz, ts.tip_over_pitch_rad)
-            pitch_root = self._trimmable(self._pitch_out, target, x_dot, z_dot)
+        elif crossing is not None and crossing.forward:
+            # The tip-over: the pitch ramps to the wing-borne end's, the thrust holds the height
+            # at the pitch the vehicle has (in the gap it does not hold the one commanded).
+            pitch_root = crossing.pitch_at(time_s, self._dash_from)[0]
             _, b_term = ab_terms(g, 0.0, 0.0, self.gains, position, velocity, reference)
-            fx, fz, trim, moment = trimmed_loads(aero, pitch_root, x_dot, z_dot, self._thrust, self._limit)
-            up = fx * math.sin(pitch_root) - fz * math.cos(pitch_root)
-            # The thrust holds the height (Eq. 44's vertical demand); the speed is what it gives.
-            thrust = (-m * b_term - up) / max(math.sin(pitch_root), 0.1)
+            fx, fz, trim, moment = trimmed_loads(aero, pitch, x_dot, z_dot, self._thrust, self._limit)
+            up = fx * math.sin(pitch) - fz * math.cos(pitch)
+            thrust = (-m * b_term - known[1] - up) / max(math.sin(pitch), MIN_SINE)
             self._pitch_guess = pitch_root
-        elif self._mode == "pull_up":
-            up_rate = ts.pull_up_rate_rad_s / self._rate_hz
-            target = min(self._pitch_out + up_rate, gamma + ts.alpha_limit_rad, HOVER_PITCH_RAD)
-            pitch_root = max(target, self._pitch_out - up_rate)
+        elif crossing is not None:
+            # The pull-up: the angle of attack at its limit lifts the flight path toward the climb
+            # with no gap (the pitch rising at most at the crossing rate), the thrust holding the
+            # entry speed; near that climb, the bleed: the pitch that climb's steady flights have
+            # at the speed of the moment (the corridor's, trimmable all the way down), the thrust
+            # bleeding the speed to the thrust-borne branch's.
+            rate = ts.crossing_pitch_rate_rad_s / self._rate_hz
+            self._bleeding = self._bleeding or gamma >= crossing.climb_rad - ts.climb_margin_rad
+            steady = self.branches.steady(crossing.climb_rad, speed) if self._bleeding else None
+            # Bleeding, that steady flight's angle of attack on the flight path there is, and never
+            # less than its pitch (as the speed goes, the path arcs over; the nose must not).
+            target = gamma + ts.alpha_limit_rad if steady is None else max(gamma + steady[0], steady[1])
+            target = min(target, HOVER_PITCH_RAD)
+            pitch_root = min(max(target, self._pitch_out - rate), self._pitch_out + rate)
             fx, fz, trim, moment = trimmed_loads(aero, pitch_root, x_dot, z_dot, self._thrust, self._limit)
-            keep = ts.pull_up_keep_rad
-            bled = min(max((gamma - keep) / (HOVER_PITCH_RAD - keep), 0.0), 1.0)
-            hold = self._entry_speed + bled * (ts.pull_up_end_speed_m_s - self._entry_speed)
+            hold = crossing.exit_speed_m_s if self._bleeding else self._entry_speed
             # The thrust holds the speed along the nose: T + Fx - m g sin(theta) = m a.
             thrust = m * self.gains.kd_per_s * (hold - speed) + m * g * math.sin(pitch_root) - fx
             self._pitch_guess = pitch_root
         else:
-            wing = self._mode == "wing"
+            wing = mode == "wing"
             if wing:
                 bounds = (
                     max(gamma - ts.alpha_limit_rad, ts.wing_pitch_floor_rad),
                     gamma + ts.alpha_limit_rad,
                 )
-                floor = self.gains.kd_per_s * (ts.speed_floor_m_s - speed)  # a first-order speed floor
+                here = self.branches.at(gamma)
+                slowest = here.wing_speed_m_s * ts.wing_speed_ratio if here is not None else 0.0
+                floor = self.gains.kd_per_s * (slowest - speed)  # a first-order speed floor
             else:
-                bounds = (HOVER_PITCH_RAD - ts.tilt_limit_rad, HOVER_PITCH_RAD + ts.tilt_limit_rad)
+                # Nose high: down to the thrust-borne branch's lowest pitch, or lower where the
+                # reference flies a steady flight that needs it (a gap-free climb's slow end).
+                low = self._nose_up_floor
+                ref_speed = math.hypot(*reference.velocity_m_s)
+                ref_gamma = math.atan2(reference.velocity_m_s[1], reference.velocity_m_s[0])
+                if ref_speed > MIN_TABLED_SPEED_M_S and abs(ref_gamma) < TABLED_CLIMB_RAD:
+                    steady = self.branches.steady(ref_gamma, ref_speed)
+                    if steady is not None:
+                        low = min(low, steady[1] - ts.branch_pitch_margin_rad)
+                bounds = (low, HOVER_PITCH_RAD + ts.tilt_limit_rad)
                 floor = -math.inf
             strip = strip_command(
                 aero,
@@ -491,9 +421,6 @@ class TrajectoryController:
                 self._pitch_guess,
                 self._thrust,
                 elevator_limit_rad=self._limit,
-                # Nose up the elevons' force is left to the feedback: with it, no root is
-                # continuous in hover (the force dwarfs the wing's at a few m/s).
-                elevator_force_share=1.0 if wing else 0.0,
                 first_step_rad=max(2.0 * abs(self._last_step), 1e-3),
                 pitch_bounds_rad=bounds,
                 forward_accel_floor_m_s2=floor,
@@ -512,13 +439,9 @@ class TrajectoryController:
             min(max(self._design_effectiveness[1] / b[1], lo), hi) if b[1] < 0.0 else hi,
             min(max(self._design_effectiveness[2] / b[2], lo), hi) if b[2] > 0.0 else hi,
         )
-        feedforward = (
-            cancel_a,
-            cancel_e,
-            0.0,  # the fins' weathervane stability is kept
-        )
+        feedforward = (cancel_a, cancel_e, 0.0)  # the fins' weathervane stability is kept
         extra = {
-            "mode": float(MODES.index(self._mode)),
+            "mode": float(MODES.index(mode)),
             "integral_accel_x_m_s2": known[0] / m,
             "integral_accel_z_m_s2": known[1] / m,
             "elevator_trim_rad": trim,
@@ -534,18 +457,18 @@ class TrajectoryController:
     def _nose_up_integral(self, position: tuple[float, float], reference: PathSample) -> tuple[float, float]:
         """The nose-up position loop's integral action as a force, N (``hover_gains.ki_per_s3``).
 
-        Integrates the error to the working reference at the control period, nose up only
-        (reset in every other regime, like the attitude integral: one regime's bias is not
-        another's), each axis's acceleration capped at :data:`INTEGRAL_LIMIT_M_S2`. Anti-windup
-        as the altitude PID's: nothing is integrated while the last command could not do what
-        was asked (thrust clamped at 0 or T_max, or no consistent pitch within the tilt limit),
-        nor on an axis whose position term is clipped to the closing speed (the error is then
-        being closed as fast as allowed). The force ``m ki E`` goes to :func:`strip_command` as
+        Integrates the error to the reference at the control period, nose up only (reset in
+        every other regime, like the attitude integral: one regime's bias is not another's),
+        each axis's acceleration capped at :data:`INTEGRAL_LIMIT_M_S2`. Anti-windup as the
+        altitude PID's: nothing is integrated while the last command could not do what was
+        asked (thrust clamped at 0 or T_max, or no consistent pitch within the bounds), nor on
+        an axis whose position term is clipped to the closing speed (the error is then being
+        closed as fast as allowed). The force ``m ki E`` goes to :func:`strip_command` as
         known, so that thrust and pitch make it up.
         """
         gains = self.hover_gains
         ki = gains.ki_per_s3
-        if self._mode != "vertical" or ki == 0.0:
+        if self.regimes.mode != "vertical" or ki == 0.0:
             self._error_integral = (0.0, 0.0)
             return (0.0, 0.0)
         ix, iz = self._error_integral
@@ -561,30 +484,6 @@ class TrajectoryController:
         self._error_integral = (ix, iz)
         m = self.model.mass_kg
         return (m * ki * ix, m * ki * iz)
-
-    def _trimmable(self, start_rad: float, target_rad: float, x_dot: float, z_dot: float) -> float:
-        """The pitch nearest ``target_rad`` on the way from ``start_rad`` that the elevons trim
-        within ``trim_margin`` of their throw (bisection; ``start_rad`` if even that cannot be)."""
-        aero = self.aero
-        assert aero is not None
-        limit = self.transitions.trim_margin * self._limit
-
-        def trimmable(theta: float) -> bool:
-            _, _, _, left_over = trimmed_loads(aero, theta, x_dot, z_dot, self._thrust, limit)
-            return abs(left_over) < 1e-3
-
-        if trimmable(target_rad):
-            return target_rad
-        if not trimmable(start_rad):
-            return start_rad
-        good, bad = start_rad, target_rad
-        for _ in range(8):
-            mid = 0.5 * (good + bad)
-            if trimmable(mid):
-                good = mid
-            else:
-                bad = mid
-        return good
 
 
 def figure7_controller(
