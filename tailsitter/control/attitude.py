@@ -110,6 +110,59 @@ class ControlPower:
         return (b[0] * k, b[1] * k, b[2] * k)
 
 
+@dataclasses.dataclass(frozen=True, slots=True)
+class MomentCancellation:
+    """What the attitude loop needs to fly like a rigid body over the full envelope
+    (:func:`cancel_moments`): per channel (aileron, elevator, rudder) the gain scale, the
+    deflection that cancels the aerodynamic moment at the measured state, and the present
+    control effectiveness (N m/rad)."""
+
+    scales: tuple[float, float, float]
+    feedforward_rad: tuple[float, float, float]
+    effectiveness: tuple[float, float, float]
+
+
+def cancel_moments(
+    params: VehicleParams,
+    model: SegmentModel,
+    state: VehicleState,
+    power: ControlPower,
+    *,
+    scale_limits: tuple[float, float] = (0.1, 3.0),
+    rudder: bool = False,
+) -> MomentCancellation:
+    """The full-envelope model at the measured state (:func:`control_moments`), turned into
+    gain scales and feed-forward for :class:`AttitudeController` (an addition to Eq. 27).
+
+    Scales: the design effectiveness (``power``) over the present one, within
+    ``scale_limits`` (the elevons work several times harder at 10 m/s than in hover): the loop
+    then keeps its designed poles. Feed-forward: the deflections that cancel the aerodynamic
+    pitching and rolling moments there (the rolling one with the propeller's reaction, Eq. 2:
+    the swirl takes most of it back), and the yawing one with ``rudder`` (off, the fins'
+    weathervane stability is kept: what wing-borne flight wants).
+    """
+    left, right, rudder_now = state.elevon_left_rad, state.elevon_right_rad, state.rudder_rad
+    moments, b, _ = control_moments(
+        model, state.body_velocity_m_s.tolist(), (0.0, 0.0, 0.0), state.thrust_n, (left, right, rudder_now)
+    )
+    prop = params.propeller
+    reaction = -prop.spin_direction * prop.torque_coefficient * prop.diameter_m / prop.thrust_coefficient
+    roll = moments[0] + reaction * state.thrust_n
+    feedforward = (
+        0.5 * (right - left) - roll / b[0] if b[0] < 0.0 else 0.0,
+        0.5 * (left + right) - moments[1] / b[1] if b[1] < 0.0 else 0.0,
+        rudder_now - moments[2] / b[2] if rudder and b[2] > 0.0 else 0.0,
+    )
+    lo, hi = scale_limits
+    design = power.effectiveness
+    scales = (
+        min(max(design[0] / b[0], lo), hi) if b[0] < 0.0 else hi,
+        min(max(design[1] / b[1], lo), hi) if b[1] < 0.0 else hi,
+        min(max(design[2] / b[2], lo), hi) if b[2] > 0.0 else hi,
+    )
+    return MomentCancellation(scales, feedforward, b)
+
+
 @dataclasses.dataclass(frozen=True)
 class AttitudeGains:
     """Diagonal gains of Eq. 27 per channel (aileron, elevator, rudder).

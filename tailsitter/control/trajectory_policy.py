@@ -19,9 +19,15 @@ from collections.abc import Mapping
 from tailsitter import quaternion as quat
 from tailsitter.aero.corridor import GapEnds, Limits, gap_ends
 from tailsitter.aero.sections import SectionCurves
-from tailsitter.aero.segments import SegmentModel, control_moments
+from tailsitter.aero.segments import SegmentModel
 from tailsitter.aero.trim import SteadyFlight, steady_flights
-from tailsitter.control.attitude import AttitudeController, AttitudeGains, ControlPower, mix_elevons
+from tailsitter.control.attitude import (
+    AttitudeController,
+    AttitudeGains,
+    ControlPower,
+    cancel_moments,
+    mix_elevons,
+)
 from tailsitter.control.regimes import MODES, RegimeMachine, TransitionManeuvers
 from tailsitter.control.trajectory import (
     PointMass,
@@ -143,12 +149,8 @@ class TrajectoryController:
         self._rate_hz = rate_hz
         self._max_thrust = params.max_thrust_n
         self._limit = params.elevons.deflection_limit_rad
-        self._design_effectiveness = power.effectiveness
-        prop = params.propeller
-        # Eqs. 1-2: the propeller's reaction torque on the airframe per newton of thrust, N m/N.
-        self._torque_per_thrust = (
-            -prop.spin_direction * prop.torque_coefficient * prop.diameter_m / prop.thrust_coefficient
-        )
+        self._params = params
+        self._power = power
         self._along = (math.cos(heading_rad), math.sin(heading_rad))
         self._origin: tuple[float, float, float] | None = None
         ts = self.transitions
@@ -344,16 +346,8 @@ class TrajectoryController:
         speed = math.hypot(x_dot, z_dot)
         gamma = math.atan2(z_dot, x_dot)
         known = self._nose_up_integral(position, reference)
-        # The attitude loop's inputs: the moment and control power at the measured state.
-        left, right, rudder = state.elevon_left_rad, state.elevon_right_rad, state.rudder_rad
-        moments, b, _ = control_moments(
-            aero, state.body_velocity_m_s.tolist(), (0.0, 0.0, 0.0), state.thrust_n, (left, right, rudder)
-        )
-        # The elevator and aileron that cancel the pitching and rolling moments at the measured
-        # state (the rolling one with the propeller's reaction: the swirl takes most of it back).
-        cancel_e = 0.5 * (left + right) - moments[1] / b[1] if b[1] < 0.0 else 0.0
-        roll = moments[0] + self._torque_per_thrust * state.thrust_n
-        cancel_a = 0.5 * (right - left) - roll / b[0] if b[0] < 0.0 else 0.0
+        # The attitude loop's inputs: the moments to cancel and the control power at the state.
+        cancel = cancel_moments(self._params, aero, state, self._power, scale_limits=self.gain_scale_limits)
         consistent = True
         trim = moment = 0.0
         crossing = self.regimes.crossing
@@ -433,13 +427,7 @@ class TrajectoryController:
         thrust_cmd = min(max(thrust, 0.0), self._max_thrust)
         self._thrust = thrust_cmd
         self._achieved = consistent and thrust_cmd == thrust
-        lo, hi = self.gain_scale_limits
-        scales = (
-            min(max(self._design_effectiveness[0] / b[0], lo), hi) if b[0] < 0.0 else hi,
-            min(max(self._design_effectiveness[1] / b[1], lo), hi) if b[1] < 0.0 else hi,
-            min(max(self._design_effectiveness[2] / b[2], lo), hi) if b[2] > 0.0 else hi,
-        )
-        feedforward = (cancel_a, cancel_e, 0.0)  # the fins' weathervane stability is kept
+        scales, feedforward, b = cancel.scales, cancel.feedforward_rad, cancel.effectiveness
         extra = {
             "mode": float(MODES.index(mode)),
             "integral_accel_x_m_s2": known[0] / m,
