@@ -46,6 +46,9 @@ The schema, table by table (every key optional unless marked required)::
     damping_ratio = [0.8, 0.8, 0.8]
     [controller.position]          # Eq. 29 gains by pole placement, and the tilt limit
     natural_frequency_rad_s = 0.8, damping_ratio = 0.9, tilt_limit_deg = 20.0
+    ki_per_s3 = 0.09               # position integral; default 0, or 0.1 of its bound (aero = "full")
+    edge_on_speed_m_s = 1.0        # span into the air-relative motion above; default inf, or 1 (full)
+    heading_rate_deg_s = 60.0      # the edge-on heading's slew
     [controller.altitude]          # PID in m/s^2 per m, per m s, per m/s
     kp_per_s2 = 2.25, ki_per_s3 = 0.5, kd_per_s = 2.7
 
@@ -152,11 +155,57 @@ class AttitudeDesign:
 
 @dataclasses.dataclass(frozen=True)
 class PositionDesign:
-    """Eq. 29's k3, k4 by pole placement (k3 = w^2 / g, k4 = 2 zeta w / g), and the tilt limit."""
+    """Eq. 29's k3, k4 by pole placement (k3 = w^2 / g, k4 = 2 zeta w / g), the tilt limit, and
+    the full-envelope additions (:mod:`tailsitter.control.hover`).
+
+    ``ki_per_s3``: the position integral, m/s^2 per m s (below Routh-Hurwitz's
+    ``w^2 (2 zeta w)``); ``edge_on_speed_m_s``: above this air-relative speed the span turns
+    into the motion (``inf``: never), the heading slewing at ``heading_rate_deg_s``. Left
+    out, both follow the aerodynamics (:meth:`integral_per_s3`, :meth:`edge_on_speed`): off
+    with the paper's hover model (its Eq. 29 exactly), on with ``aero = "full"``.
+    """
 
     natural_frequency_rad_s: float = schema.spec(0.8, gt=0.0, le=5.0)
     damping_ratio: float = schema.spec(0.9, gt=0.0, le=5.0)
     tilt_limit_deg: float = schema.spec(20.0, gt=0.0, lt=90.0)
+    ki_per_s3: float | None = schema.spec(None, ge=0.0)
+    edge_on_speed_m_s: float | None = schema.spec(None, gt=0.0)
+    heading_rate_deg_s: float = schema.spec(60.0, gt=0.0, le=360.0)
+
+    def __post_init__(self) -> None:
+        bound = self.routh_hurwitz_bound_per_s3
+        if self.ki_per_s3 is not None and self.ki_per_s3 >= bound:
+            raise FieldError("ki_per_s3", f"expected less than w^2 * 2 zeta w = {bound:.4g} (Routh-Hurwitz)")
+
+    @property
+    def routh_hurwitz_bound_per_s3(self) -> float:
+        """``(g k3)(g k4) = w^2 (2 zeta w)``: the integral gain the PID loop stays stable below."""
+        w = self.natural_frequency_rad_s
+        return w * w * 2.0 * self.damping_ratio * w
+
+    def integral_per_s3(self, aero: str) -> float:
+        """The integral gain flown: the one given, else none with the paper's hover model and
+        :data:`FULL_MODEL_INTEGRAL_FRACTION` of the Routh-Hurwitz bound with ``aero = "full"``."""
+        if self.ki_per_s3 is not None:
+            return self.ki_per_s3
+        return FULL_MODEL_INTEGRAL_FRACTION * self.routh_hurwitz_bound_per_s3 if aero == "full" else 0.0
+
+    def edge_on_speed(self, aero: str) -> float:
+        """The edge-on speed flown, m/s: the one given, else never (inf) with the paper's hover
+        model and :data:`FULL_MODEL_EDGE_ON_SPEED_M_S` with ``aero = "full"``."""
+        if self.edge_on_speed_m_s is not None:
+            return self.edge_on_speed_m_s
+        return FULL_MODEL_EDGE_ON_SPEED_M_S if aero == "full" else math.inf
+
+
+# The full model's defaults for the hover position loop (see tailsitter/control/hover.py).
+# A tenth of the bound: with the air force fed forward the integral only trims what the model
+# misses, and there it should not cost the PD its damping (w = 0.8, zeta = 0.9: poles at
+# -0.79 and -0.33 +- 0.15j rad/s, against the PD's -0.72 +- 0.35j).
+FULL_MODEL_INTEGRAL_FRACTION = 0.1
+# Belly first the corridor's trims end near 3 m/s with the elevator nearly at its throw;
+# turned edge-on by 1 m/s, a leg (or a wind) never gets there belly first.
+FULL_MODEL_EDGE_ON_SPEED_M_S = 1.0
 
 
 DEFAULT_ALTITUDE = AltitudeGains(kp_per_s2=2.25, ki_per_s3=0.5, kd_per_s=2.7)

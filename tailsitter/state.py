@@ -31,7 +31,9 @@ class VehicleState:
     Positions and velocities in NED (m, m/s), attitude the paper's scalar-last quaternion of
     the body relative to NED, body rates (p, q, r) in rad/s, surface angles in rad (elevons
     trailing edge down positive, rudder trailing edge right positive), thrust in N and
-    propeller speed in rad/s after the motor lag.
+    propeller speed in rad/s after the motor lag. ``wind_ned_m_s`` is the air's velocity at
+    the vehicle, NED, m/s (the simulator's steady wind; zero by default): controllers see the
+    true state, so they know the air they fly in.
     """
 
     time_s: float
@@ -44,12 +46,14 @@ class VehicleState:
     rudder_rad: float
     thrust_n: float
     propeller_speed_rad_s: float
+    wind_ned_m_s: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.zeros(3))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position_ned_m", _frozen(self.position_ned_m, 3))
         object.__setattr__(self, "velocity_ned_m_s", _frozen(self.velocity_ned_m_s, 3))
         object.__setattr__(self, "attitude", _frozen(self.attitude, 4))
         object.__setattr__(self, "body_rates_rad_s", _frozen(self.body_rates_rad_s, 3))
+        object.__setattr__(self, "wind_ned_m_s", _frozen(self.wind_ned_m_s, 3))
 
     @property
     def altitude_m(self) -> float:
@@ -60,9 +64,25 @@ class VehicleState:
         """(u, v, w): the velocity in body axes, m/s."""
         return quat.attitude_matrix(self.attitude) @ self.velocity_ned_m_s
 
+    @property
+    def air_velocity_ned_m_s(self) -> NDArray[np.float64]:
+        """The velocity relative to the air, NED, m/s (the inertial one less the wind)."""
+        return self.velocity_ned_m_s - self.wind_ned_m_s
+
+    @property
+    def air_velocity_body_m_s(self) -> NDArray[np.float64]:
+        """(u, v, w) relative to the air, body axes, m/s: what the aerodynamics sees."""
+        return quat.attitude_matrix(self.attitude) @ self.air_velocity_ned_m_s
+
     def is_finite(self) -> bool:
         scalars = (self.thrust_n, self.elevon_left_rad, self.elevon_right_rad, self.rudder_rad)
-        arrays = (self.position_ned_m, self.velocity_ned_m_s, self.attitude, self.body_rates_rad_s)
+        arrays = (
+            self.position_ned_m,
+            self.velocity_ned_m_s,
+            self.attitude,
+            self.body_rates_rad_s,
+            self.wind_ned_m_s,
+        )
         return all(math.isfinite(s) for s in scalars) and all(bool(np.all(np.isfinite(a))) for a in arrays)
 
 

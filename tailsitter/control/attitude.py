@@ -130,9 +130,11 @@ def cancel_moments(
     *,
     scale_limits: tuple[float, float] = (0.1, 3.0),
     rudder: bool = False,
+    reversible: bool = False,
 ) -> MomentCancellation:
-    """The full-envelope model at the measured state (:func:`control_moments`), turned into
-    gain scales and feed-forward for :class:`AttitudeController` (an addition to Eq. 27).
+    """The full-envelope model at the measured state (:func:`control_moments`, at the velocity
+    relative to the state's wind), turned into gain scales and feed-forward for
+    :class:`AttitudeController` (an addition to Eq. 27).
 
     Scales: the design effectiveness (``power``) over the present one, within
     ``scale_limits`` (the elevons work several times harder at 10 m/s than in hover): the loop
@@ -140,21 +142,47 @@ def cancel_moments(
     pitching and rolling moments there (the rolling one with the propeller's reaction, Eq. 2:
     the swirl takes most of it back), and the yawing one with ``rudder`` (off, the fins'
     weathervane stability is kept: what wing-borne flight wants).
+
+    A control whose moment has the wrong sign for the gains (or none) is left alone by
+    default: no feed-forward, the largest scale. With ``reversible`` it is flown as it is:
+    the scale ``design / b`` turns negative (its size within ``scale_limits``) and the
+    feed-forward cancels the moment with it, unless the control is too weak to (its scale
+    capped: ``|b| < |design| / max scale``). The hover needs this: descending tail first
+    faster than about 1.3 m/s the outer elevons, outside the jet, meet the air from their
+    trailing edge, and the model's aileron changes sign (at 2 m/s about +0.19 N m/rad,
+    against -0.10 at rest); with the gains of the other sign the heading would run away.
     """
     left, right, rudder_now = state.elevon_left_rad, state.elevon_right_rad, state.rudder_rad
     moments, b, _ = control_moments(
-        model, state.body_velocity_m_s.tolist(), (0.0, 0.0, 0.0), state.thrust_n, (left, right, rudder_now)
+        model,
+        state.air_velocity_body_m_s.tolist(),
+        (0.0, 0.0, 0.0),
+        state.thrust_n,
+        (left, right, rudder_now),
     )
     prop = params.propeller
     reaction = -prop.spin_direction * prop.torque_coefficient * prop.diameter_m / prop.thrust_coefficient
     roll = moments[0] + reaction * state.thrust_n
+    lo, hi = scale_limits
+    design = power.effectiveness
+    if reversible:
+        present = (0.5 * (right - left), 0.5 * (left + right), rudder_now)
+        wanted = (roll, moments[1], moments[2])
+        ff = [0.0, 0.0, 0.0]
+        sc = [hi, hi, hi]
+        for i in range(3):
+            if b[i] != 0.0:
+                sc[i] = math.copysign(min(max(abs(design[i] / b[i]), lo), hi), design[i] / b[i])
+            # Where the scale is capped the control is too weak to cancel anything (about to
+            # change sign): no feed-forward, which would swing from stop to stop.
+            if (i < 2 or rudder) and abs(b[i]) * hi >= abs(design[i]):
+                ff[i] = present[i] - wanted[i] / b[i]
+        return MomentCancellation((sc[0], sc[1], sc[2]), (ff[0], ff[1], ff[2]), b)
     feedforward = (
         0.5 * (right - left) - roll / b[0] if b[0] < 0.0 else 0.0,
         0.5 * (left + right) - moments[1] / b[1] if b[1] < 0.0 else 0.0,
         rudder_now - moments[2] / b[2] if rudder and b[2] > 0.0 else 0.0,
     )
-    lo, hi = scale_limits
-    design = power.effectiveness
     scales = (
         min(max(design[0] / b[0], lo), hi) if b[0] < 0.0 else hi,
         min(max(design[1] / b[1], lo), hi) if b[1] < 0.0 else hi,

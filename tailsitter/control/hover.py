@@ -37,6 +37,48 @@ Decisions the paper leaves open, made here and pinned by tests:
   within ``LANDED_MARGIN_M`` of it, the motor is cut and the altitude integral cleared:
   that is how a flight ends landed and how it waits for take-off.
 
+Over the full envelope (``aero = "full"``; each addition off by default, the registry sets
+them, so the paper's hover model flies exactly the loops above):
+
+- **Edge-on translation** (``edge_on_speed_m_s``). Belly (or back) first, the stalled wing's
+  nose-down moment outgrows the elevons near 3 m/s (``tailsitter corridor``: the Pogo's
+  belly-first trims end there, elevator at -24 deg of its 25). Along the span strip theory
+  sees no load on the wing, only the fins broadside, and the rudder, cancelling their moment
+  with a force of its own at nearly the same arm, also cancels most of their drag: trimmed
+  at 3 m/s edge-on the vehicle tilts 3 deg (belly first 19 deg), the rudder at 18 deg (its
+  throw is reached near 3.8 m/s: edge-on is easier, not unbounded). So while the
+  air-relative motion (the reference's velocity less the wind) is faster than
+  ``edge_on_speed_m_s``, the belly turns to put the span along it (:func:`edge_on_heading`),
+  at most at ``heading_rate_rad_s``; the schedule's heading otherwise. The motion is looked at
+  now and a quarter turn's time (``(pi / 2) / heading_rate_rad_s``) ahead, and the faster
+  taken, so the turn is done before a leg gets fast and undone after it. Of the two edge-on
+  headings the one nearer the present command is taken (at a leg's start that is the
+  schedule's; later, as the air's azimuth swings, it never flips the vehicle through
+  180 deg). The command starts at the belly's measured heading and its rate is fed to the
+  attitude loop (rate tracking instead of Eq. 27's damping of the turn).
+- **Moments cancelled** at the measured air-relative state
+  (:func:`tailsitter.control.attitude.cancel_moments`, ``reversible``): the gain scales keep
+  the attitude poles where :class:`ControlPower` put them and the feed-forward cancels the
+  aerodynamic moments. The rudder's too: in hover body z is horizontal, so the fins'
+  weathervane moment is no heading stability but a tilt disturbance (edge-on, the fins'
+  broadside load times their arm below the centre of mass). Reversible: descending tail
+  first faster than about 1.3 m/s the model's aileron changes sign (the outer elevons, out
+  of the jet, meet the air from behind); flown with gains of the old sign the heading ran
+  away in ``fig4_hover``'s descent. Standing with the motor cut there is nothing to cancel.
+- **Position integral** (``PositionGains.ki_rad_per_m_s``): a steady wind needs a steady
+  tilt, which the PD holds only with the error ``g tilt / w^2``; ``z x (ki int(e_p))`` added
+  to it removes that error, with conditional integration as the altitude loop's (frozen
+  while the total tilt is at its limit and the increment would push it further), its angle
+  capped at ``integral_limit_rad``, cleared on the ground. Stable while
+  ``g ki < (g k3)(g k4)`` (Routh-Hurwitz on ``s^3 + g k4 s^2 + g k3 s + g ki``).
+- **No feed-forward of the air's force** (tried, and rejected): the segment model's force at
+  the measured state would command a wind's tilt at once, but with the surfaces at their
+  present angles their own lift (about 1.9 N per rad of elevator) closes a loop through the
+  tilt command faster than the servos with a gain above one (the elevator chattered stop to
+  stop); at the angles that cancel the moments, the trim elevator's lift ran the tilt away
+  descending tail first; with the surfaces at zero it counts the fins' broadside drag that
+  the trimmed rudder takes back (0.7 N against 0.1 N at 2 m/s edge-on) and overshot.
+
 Gain design (small angles, attitude loop fast): a tilt ``phi`` accelerates the vehicle
 horizontally at ``g phi``, so ``e'' = -g (k3 e + k4 e')`` and ``k3 = w^2 / g``,
 ``k4 = 2 zeta w / g``.
@@ -53,7 +95,14 @@ from numpy.typing import NDArray
 
 from tailsitter import quaternion as quat
 from tailsitter import schema
-from tailsitter.control.attitude import AttitudeController, AttitudeGains, ControlPower, mix_elevons
+from tailsitter.aero.segments import SegmentModel
+from tailsitter.control.attitude import (
+    AttitudeController,
+    AttitudeGains,
+    ControlPower,
+    cancel_moments,
+    mix_elevons,
+)
 from tailsitter.errors import FieldError
 from tailsitter.params import VehicleParams
 from tailsitter.state import Command, VehicleState
@@ -65,11 +114,14 @@ LANDED_MARGIN_M = 0.05  # above the standing height: touchdown, not hovering low
 
 @dataclasses.dataclass(frozen=True)
 class PositionGains:
-    """Eq. 29's k3 and k4 and the tilt limit."""
+    """Eq. 29's k3 and k4, the tilt limit, and the optional integral (an addition: rad of tilt
+    per m s of position error, its angle capped at ``integral_limit_rad``; 0 is the paper's PD)."""
 
     k3_rad_per_m: float = schema.spec(gt=0.0)
     k4_rad_per_m_s: float = schema.spec(gt=0.0)
     tilt_limit_rad: float = schema.spec(gt=0.0, lt=math.pi / 2)
+    ki_rad_per_m_s: float = schema.spec(0.0, ge=0.0)
+    integral_limit_rad: float = schema.spec(math.radians(10.0), ge=0.0)
 
     @classmethod
     def pole_placement(
@@ -78,10 +130,17 @@ class PositionGains:
         natural_frequency_rad_s: float,
         damping_ratio: float,
         tilt_limit_rad: float,
+        ki_per_s3: float = 0.0,
     ) -> PositionGains:
-        """``k3 = w^2 / g``, ``k4 = 2 zeta w / g``."""
+        """``k3 = w^2 / g``, ``k4 = 2 zeta w / g``, ``ki = ki_per_s3 / g`` (``ki_per_s3`` in
+        m/s^2 per m s, like the altitude loop's); refuses an integral past Routh-Hurwitz's
+        ``ki_per_s3 < w^2 (2 zeta w)``."""
         w = natural_frequency_rad_s
-        return cls(w * w / gravity_m_s2, 2 * damping_ratio * w / gravity_m_s2, tilt_limit_rad)
+        bound = w * w * 2 * damping_ratio * w
+        if ki_per_s3 >= bound:
+            raise ValueError(f"position ki_per_s3 {ki_per_s3:g} must be below w^2 * 2 zeta w = {bound:.4g}")
+        g = gravity_m_s2
+        return cls(w * w / g, 2 * damping_ratio * w / g, tilt_limit_rad, ki_per_s3 / g)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -106,12 +165,14 @@ def position_correction(
     velocity_error_m_s: NDArray[np.float64],
     feedforward_m_s2: NDArray[np.float64] | None = None,
     gravity_m_s2: float = 9.81,
+    integral_rad: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """The correction eta_c of Eq. 29 as a rotation vector in NED (rad), tilt-limited.
 
-    ``z x (k3 e_p)`` with its angle capped at the tilt limit, plus ``z x (k4 e_v)`` and the
-    feed-forward ``z x (-a_ref / g)``, the sum capped at the tilt limit. Only the horizontal
-    components count.
+    ``z x (k3 e_p)`` with its angle capped at the tilt limit, plus ``z x (k4 e_v)``, the
+    integral's ``z x integral_rad`` (``ki int(e_p)``, NED, rad) and the feed-forward
+    ``z x (-a_ref / g)``, the sum capped at the tilt limit. Only the horizontal components
+    count.
     """
     ep = np.array([position_error_m[0], position_error_m[1], 0.0])
     ev = np.array([velocity_error_m_s[0], velocity_error_m_s[1], 0.0])
@@ -120,6 +181,8 @@ def position_correction(
     if angle_p > gains.tilt_limit_rad:
         phi_p *= gains.tilt_limit_rad / angle_p
     phi = phi_p + np.cross(DOWN, ev) * gains.k4_rad_per_m_s
+    if integral_rad is not None:
+        phi += np.cross(DOWN, np.array([integral_rad[0], integral_rad[1], 0.0]))
     if feedforward_m_s2 is not None:
         a = np.array([feedforward_m_s2[0], feedforward_m_s2[1], 0.0])
         phi += np.cross(DOWN, -a / gravity_m_s2)
@@ -134,6 +197,17 @@ def desired_attitude(correction: NDArray[np.float64], heading_rad: float) -> NDA
     return quat.compose(quat.vertical(heading_rad), quat.from_rotation_vector(correction))
 
 
+def edge_on_heading(motion_azimuth_rad: float, near_rad: float) -> float:
+    """The belly heading (rad) that puts the span along a horizontal motion of azimuth
+    ``motion_azimuth_rad`` (either sense: the line is what counts): ``azimuth +- pi / 2``,
+    whichever is nearer ``near_rad``, returned within pi / 2 of it (no wrap jump); at a tie
+    ``azimuth - pi / 2``, where the right wing (body y, at the belly's azimuth + pi / 2) leads.
+    """
+    right_leads = math.remainder(motion_azimuth_rad - math.pi / 2 - near_rad, 2 * math.pi)
+    left_leads = math.remainder(motion_azimuth_rad + math.pi / 2 - near_rad, 2 * math.pi)
+    return near_rad + (right_leads if abs(right_leads) <= abs(left_leads) else left_leads)
+
+
 def tilt_of(attitude: NDArray[np.float64]) -> float:
     """Angle between the nose (body x) and straight up, rad."""
     nose_down_component = quat.body_to_ned(attitude)[2, 0]
@@ -141,7 +215,13 @@ def tilt_of(attitude: NDArray[np.float64]) -> float:
 
 
 class HoverController:
-    """Waypoint hover: position (Eqs. 28-29) and altitude loops over the attitude loop (25-27)."""
+    """Waypoint hover: position (Eqs. 28-29) and altitude loops over the attitude loop (25-27).
+
+    ``aero``: the full-envelope model the plant flies, for the moment cancellation (None:
+    the paper's loops alone). ``edge_on_speed_m_s``: above
+    this air-relative speed of the reference the span turns into the motion (inf: never),
+    the heading slewing at most at ``heading_rate_rad_s``. See the module's docstring.
+    """
 
     def __init__(
         self,
@@ -154,7 +234,14 @@ class HoverController:
         rate_hz: float = 100.0,
         schedule_on_thrust: bool = False,
         power: ControlPower | None = None,
+        aero: SegmentModel | None = None,
+        edge_on_speed_m_s: float = math.inf,
+        heading_rate_rad_s: float = math.radians(60.0),
     ):
+        if not edge_on_speed_m_s > 0.0:
+            raise ValueError(f"edge_on_speed_m_s must be positive, got {edge_on_speed_m_s}")
+        if not heading_rate_rad_s > 0.0:
+            raise ValueError(f"heading_rate_rad_s must be positive, got {heading_rate_rad_s}")
         self.params = params
         self.schedule = schedule
         self.position_gains = position
@@ -169,6 +256,11 @@ class HoverController:
         self._max_thrust = params.max_thrust_n
         self._standing_height = -min(params.wing.trailing_edge_x_m, params.tail.trailing_edge_x_m)
         self._elevon_limit = params.elevons.deflection_limit_rad
+        self._power = ControlPower.hover_model(params) if power is None else power
+        self.aero = aero
+        self.edge_on_speed_m_s = edge_on_speed_m_s
+        self.heading_rate_rad_s = heading_rate_rad_s
+        self._lead_s = 0.5 * math.pi / heading_rate_rad_s  # a quarter turn's time
         self.reset()
 
     @property
@@ -177,6 +269,8 @@ class HoverController:
 
     def reset(self) -> None:
         self._integral = 0.0
+        self._position_integral = np.zeros(2)  # ki int(e_p), north and east, rad
+        self._heading: float | None = None  # the rate-limited heading command (edge-on only)
         self.attitude.reset()
         self._telemetry: dict[str, float] = {}
 
@@ -191,7 +285,7 @@ class HoverController:
         """(throttle, commanded thrust in N) from the altitude loop."""
         g = self.altitude_gains
         wanted = -float(ref.position_ned_m[2])
-        if wanted <= self._standing_height and state.altitude_m <= self._standing_height + LANDED_MARGIN_M:
+        if self._landed(ref, state):
             self._integral = 0.0
             return 0.0, 0.0
         error = wanted - state.altitude_m
@@ -210,22 +304,94 @@ class HoverController:
             self._integral = min(max(self._integral, -cap), cap)
         return clipped, thrust
 
+    def _landed(self, ref: HoverReference, state: VehicleState) -> bool:
+        """Standing with the reference on the ground: the motor is cut (see :meth:`_throttle`)."""
+        wanted = -float(ref.position_ned_m[2])
+        return wanted <= self._standing_height and state.altitude_m <= self._standing_height + LANDED_MARGIN_M
+
+    def heading_target(
+        self, time_s: float, ref: HoverReference, state: VehicleState, near_rad: float
+    ) -> float:
+        """The heading to turn to (rad): edge-on to the faster of the air-relative motions now
+        and a quarter turn's time ahead, if faster than ``edge_on_speed_m_s``; else the
+        schedule's."""
+        wind = state.wind_ned_m_s[:2]
+        now = ref.velocity_ned_m_s[:2] - wind
+        ahead = self.schedule.reference(time_s + self._lead_s).velocity_ned_m_s[:2] - wind
+        motion = ahead if float(np.hypot(*ahead)) > float(np.hypot(*now)) else now
+        if float(np.hypot(*motion)) <= self.edge_on_speed_m_s:
+            return ref.heading_rad
+        return edge_on_heading(math.atan2(float(motion[1]), float(motion[0])), near_rad)
+
+    def _heading_command(
+        self, time_s: float, ref: HoverReference, state: VehicleState
+    ) -> tuple[float, float]:
+        """(heading, its rate), rad and rad/s: toward :meth:`heading_target`, rate-limited."""
+        previous = self._heading
+        if previous is None:  # the first tick: start from where the belly points
+            belly = quat.body_to_ned(state.attitude)[:, 2]
+            level = math.hypot(float(belly[0]), float(belly[1]))
+            previous = math.atan2(float(belly[1]), float(belly[0])) if level > 0.5 else ref.heading_rad
+        target = self.heading_target(time_s, ref, state, previous)
+        step = self.heading_rate_rad_s * self._dt
+        turn = min(max(math.remainder(target - previous, 2 * math.pi), -step), step)
+        self._heading = previous + turn
+        return self._heading, turn / self._dt
+
+    def _integrate_position(self, error: NDArray[np.float64], phi: NDArray[np.float64], landed: bool) -> None:
+        """Conditional integration of ``ki e_p``: cleared on the ground, frozen while the tilt is
+        at its limit and the increment would push it further, its angle capped."""
+        g = self.position_gains
+        if landed:
+            self._position_integral = np.zeros(2)
+            return
+        push = g.ki_rad_per_m_s * np.array([error[0], error[1]]) * self._dt
+        at_limit = float(np.linalg.norm(phi)) >= g.tilt_limit_rad * (1.0 - 1e-9)
+        outward = float(np.dot(np.cross(DOWN, [push[0], push[1], 0.0]), phi)) > 0.0
+        if at_limit and outward:
+            return
+        total = self._position_integral + push
+        angle = float(np.linalg.norm(total))
+        if angle > g.integral_limit_rad:
+            total *= g.integral_limit_rad / angle
+        self._position_integral = total
+
     def act(self, time_s: float, state: VehicleState) -> Command:
         ref = self.schedule.reference(time_s)
         position_error = state.position_ned_m - ref.position_ned_m
         velocity_error = state.velocity_ned_m_s - ref.velocity_ned_m_s
+        landed = self._landed(ref, state)
+        integral = self._position_integral if self.position_gains.ki_rad_per_m_s > 0.0 else None
         phi = position_correction(
-            self.position_gains, position_error, velocity_error, ref.acceleration_ned_m_s2, self._g
+            self.position_gains, position_error, velocity_error, ref.acceleration_ned_m_s2, self._g, integral
         )
-        desired = desired_attitude(phi, ref.heading_rad)
-        out = self.attitude(state, desired)
+        if integral is not None:
+            self._integrate_position(position_error, phi, landed)
+        heading, desired_rates = ref.heading_rad, (0.0, 0.0, 0.0)
+        if math.isfinite(self.edge_on_speed_m_s):
+            heading, heading_rate = self._heading_command(time_s, ref, state)
+            # The heading turns about NED down: in body axes that rate is the attitude matrix's.
+            rates = quat.attitude_matrix(state.attitude) @ np.array([0.0, 0.0, heading_rate])
+            desired_rates = (float(rates[0]), float(rates[1]), float(rates[2]))
+        desired = desired_attitude(phi, heading)
+        if self.aero is None or landed:  # standing, the motor cut: nothing to cancel
+            out = self.attitude(state, desired, desired_rates_rad_s=desired_rates)
+        else:
+            cancel = cancel_moments(self.params, self.aero, state, self._power, rudder=True, reversible=True)
+            out = self.attitude(
+                state,
+                desired,
+                channel_scales=cancel.scales,
+                feedforward_rad=cancel.feedforward_rad,
+                desired_rates_rad_s=desired_rates,
+            )
         left, right = mix_elevons(out.delta_a_rad, out.delta_e_rad, self._elevon_limit)
         throttle, thrust = self._throttle(ref, state)
         self._telemetry = {
             "north_cmd_m": float(ref.position_ned_m[0]),
             "east_cmd_m": float(ref.position_ned_m[1]),
             "altitude_cmd_m": self.altitude_command(ref),
-            "heading_cmd_rad": ref.heading_rad,
+            "heading_cmd_rad": heading,
             "tilt_cmd_rad": float(np.linalg.norm(phi)),
             **out.telemetry(),
             "throttle_cmd": throttle,

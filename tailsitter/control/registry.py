@@ -22,13 +22,18 @@ from tailsitter.params import VehicleParams
 from tailsitter.scenario import AttitudeDesign, Scenario
 
 
+def segment_model(scenario: Scenario, params: VehicleParams) -> SegmentModel | None:
+    """The full-envelope model the plant flies (None unless ``aero = "full"``)."""
+    sim = scenario.simulation
+    if sim.aero != "full":
+        return None
+    return SegmentModel.from_vehicle(params, section_curves(sim.sections, reynolds=sim.reynolds))
+
+
 def control_power(scenario: Scenario, params: VehicleParams) -> ControlPower:
     """What the attitude loop is designed on: the scenario's own aerodynamics at hover."""
-    sim = scenario.simulation
-    if sim.aero == "full":
-        section = section_curves(sim.sections, reynolds=sim.reynolds)
-        return ControlPower.full_model(params, SegmentModel.from_vehicle(params, section))
-    return ControlPower.hover_model(params)
+    model = segment_model(scenario, params)
+    return ControlPower.hover_model(params) if model is None else ControlPower.full_model(params, model)
 
 
 def attitude_gains(design: AttitudeDesign, params: VehicleParams, power: ControlPower) -> AttitudeGains:
@@ -41,12 +46,16 @@ def attitude_gains(design: AttitudeDesign, params: VehicleParams, power: Control
 
 
 def _hover(scenario: Scenario, params: VehicleParams) -> Policy:
+    """Eqs. 25-29; under ``aero = "full"`` with the segment model (moments cancelled, the air
+    force fed forward), edge-on translation and the position integral by default."""
     c = scenario.controller
+    aero = scenario.simulation.aero
     position = PositionGains.pole_placement(
         params.environment.gravity_m_s2,
         c.position.natural_frequency_rad_s,
         c.position.damping_ratio,
         math.radians(c.position.tilt_limit_deg),
+        c.position.integral_per_s3(aero),
     )
     power = control_power(scenario, params)
     return HoverController(
@@ -58,6 +67,9 @@ def _hover(scenario: Scenario, params: VehicleParams) -> Policy:
         rate_hz=c.rate_hz,
         schedule_on_thrust=c.schedule_on_thrust,
         power=power,
+        aero=segment_model(scenario, params),
+        edge_on_speed_m_s=c.position.edge_on_speed(aero),
+        heading_rate_rad_s=math.radians(c.position.heading_rate_deg_s),
     )
 
 

@@ -24,6 +24,7 @@ import math
 from typing import Literal
 
 import mujoco
+import numpy as np
 
 from tailsitter import frames
 from tailsitter import quaternion as quat
@@ -90,6 +91,8 @@ class Simulator:
                 self.model, self.data, self.handles, SegmentModel.from_vehicle(params, curves)
             )
             self._callback.wind_enu = tuple(float(w) for w in frames.ned_to_enu(wind_ned_m_s))  # type: ignore[assignment]
+        # The wind the states report: the one the aerodynamics blows (none without a freestream).
+        self._wind_ned = np.array(wind_ned_m_s if aero == "full" else (0.0, 0.0, 0.0), dtype=float)
         self._max_thrust = params.max_thrust_n
         self._ground = self.model.geom("ground").id
         self._feet = {self.model.geom(f"foot_{n}").id for n in ("right", "left", "dorsal", "ventral")}
@@ -176,7 +179,7 @@ class Simulator:
             )
 
     def state(self) -> VehicleState:
-        """The vehicle state now, read from qpos, qvel and act."""
+        """The vehicle state now, read from qpos, qvel and act, with the steady wind."""
         d, h = self.data, self.handles
         q = d.qpos
         thrust = self._max_thrust * float(d.act[h.thrust_act])
@@ -192,6 +195,7 @@ class Simulator:
             rudder_rad=float(q[h.surface_qpos[2]]),
             thrust_n=thrust,
             propeller_speed_rad_s=self.params.propeller.max_speed_rad_s * math.sqrt(fraction),
+            wind_ned_m_s=self._wind_ned,
         )
 
     def ground_contact(self) -> GroundContact:
