@@ -199,5 +199,7 @@ def test_strip_model_generator_needs_the_full_aerodynamics(tmp_path: Path) -> No
     ):
         load_scenario(path)
     path = _edited(tmp_path, "throw_fraction = 0.8", "throw_fraction = 1.5", source)
-    with pytest.raises(InputError, match=r"controller\.transitions\.throw_fraction: expected a number .*<= 1"):
+    with pytest.raises(
+        InputError, match=r"controller\.transitions\.throw_fraction: expected a number .*<= 1"
+    ):
         load_scenario(path)

@@ -1,4 +1,4 @@
-"""The 6-DOF Fig. 7 flight (issue #4): MuJoCo, full-envelope aerodynamics, the paper's path.
+"""The 6-DOF Fig. 7 flight: MuJoCo, full-envelope aerodynamics, the paper's path.
 
 :func:`~tailsitter.paths.figure7_path`, the path the point-mass reproduction
 (test_longitudinal.py) flies within +-0.1 m, flown from standing on the ground
@@ -7,31 +7,22 @@
 own trimmed strip loads, commanding the quaternion attitude loop (Eqs. 25-27), with
 ``aero="full"`` and the Sheldahl & Klimas NACA 0012 sections at Re 3.6e5.
 
-One 350 s run of the built-in scenario ``fig7_transition_6dof`` (about 50 s of wall time,
+One 350 s run of the built-in scenario ``fig7_transition_6dof`` (about 90 s of wall time,
 outputs included) shared by the module's tests. Errors are taken against the path itself
-(``x_cmd_m``, ``z_cmd_m``, what the summary and the figure report), not the controller's
-reference (``x_ref_m``, ``z_ref_m``), which after the pull-up holds where the manoeuvre ended
-and then rejoins the path.
+(``x_cmd_m``, ``z_cmd_m``, what the summary and the figure report). The controller tracks a
+reference (``x_ref_m``, ``z_ref_m``) that is the path but where the path's airspeed crosses a
+gap of the transition corridor (:mod:`tailsitter.aero.corridor`: no steady flight between
+~2.8 and ~8 m/s in level flight for this Pogo), where it dashes across
+(:mod:`tailsitter.control.transition_plan`); so the error against the path is the plan's own
+departure from it plus the tracking error, and the tests check the two apart.
 
-Measured on this flight, per segment of ``segment_spans()``, error max / RMS, m::
-
-    segment           span, s        x               z
-    hover (ground)      0 -   5     0     / 0       0     / 0
-    climb               5 -  87     0     / 0       0.005 / 0.001
-    transition         87 - 103    34.3   / 24.7    0.61  / 0.22
-    level             103 - 163    31.4   / 13.1    0.05  / 0.012
-    pull_up           163 - 167     0.006 / 0.003   0.28  / 0.18
-    transition_back   167 - 177     6.5   / 3.9    16.6   / 9.3
-    hover             177 - 186     5.3   / 5.2    14.8   / 14.0
-    descent           186 - 326.5   5.3   / 2.7    14.0   / 7.3
-    hover (landing)   326.5 - 350   0.14  / 0.06    0.04  / 0.004
-
-Why it cannot match the point mass in the transitions: between ~3 and ~7.5 m/s this Pogo has
-no trimmed level flight (:class:`~tailsitter.control.trajectory_policy.TransitionManeuvers`). It
-tips over at full thrust in about a second once the path moves at 0.5 m/s, and stays above
-9 m/s on the wing (trimmed stall at 7.6 m/s), so it runs ahead of the path's 16 s
-acceleration and closes the lead at the 1 m/s the 10 m/s level path gains on it. At the other
-end it zooms up out of the cruise into the vertical and rejoins the path over ``rejoin_s``.
+Why it cannot match the point mass in the transitions: the Pogo's elevons, in a jet whose
+momentum bounds what they can do, cannot hold the stalled wing's nose-down moment between the
+two branches of steady flight. Forward, it holds the thrust-borne branch's top speed, tips over
+in under a second and flies ahead of the path until the path catches up; back, a wing that
+cannot slow below its own branch level climbs steeply (to where the corridor has no gap) and
+bleeds its speed in the climb: a zoom of ~10 m above the path, closed at the hover's closing
+speed. The README gives the measured errors per segment.
 """
 
 from __future__ import annotations
@@ -46,21 +37,21 @@ from numpy.typing import NDArray
 from rrd import assert_figure7_outputs
 
 from tailsitter import VehicleParams
+from tailsitter.aero.corridor import gap_ends
 from tailsitter.aero.sections import section_curves
 from tailsitter.aero.segments import SegmentModel
+from tailsitter.control.regimes import MODES
 from tailsitter.control.trajectory import (
     TrajectoryGains,
-    desired_quaternion,
     plane_loads,
     strip_command,
     trimmed_loads,
 )
 from tailsitter.control.trajectory_policy import (
-    MODES,
-    REST_SPEED_M_S,
     TrajectoryController,
     figure7_controller,
 )
+from tailsitter.errors import FieldError
 from tailsitter.params import with_overrides
 from tailsitter.paths import (
     Climb,
@@ -72,12 +63,11 @@ from tailsitter.paths import (
     Transition,
     TransitionBack,
     figure7_path,
-    rejoin,
 )
 from tailsitter.plant.simulator import GroundContact, Simulator
 from tailsitter.runner import RunResult, SafetyMonitor, fly, run
 from tailsitter.scenario import load_scenario
-from tailsitter.state import InitialState, VehicleState
+from tailsitter.state import InitialState
 
 DURATION_S = 350.0  # Fig. 7's time axis
 DEG = math.pi / 180.0
@@ -263,40 +253,48 @@ def test_climb_and_landing_track_within_the_papers_band(flight: Flight) -> None:
     assert z_rms <= 0.05
 
 
-def test_transition_and_level_lead_is_the_speed_floors(flight: Flight) -> None:
-    """The only large error of the forward flight is the lead the wing's speed floor forces.
+def test_the_reference_leaves_the_path_only_to_cross_the_corridors_gaps(flight: Flight) -> None:
+    """Where the generator's reference departs from the paper's path, and by how much, is the
+    plan's (tailsitter.control.transition_plan), not the flight's: inside each crossing window
+    the along-track reference lags then leads the path (never beyond the gap's speeds), and it
+    meets it again at the window's end; outside the windows it is the path, to the sample."""
+    c, t = flight.columns, flight.time_s
+    crossings = flight.controller.reference.crossings
+    assert [k.forward for k in crossings] == [True, False]
+    inside = np.zeros(t.size, dtype=bool)
+    for k in crossings:
+        inside |= flight.between(*k.window_s)
+    # (1e-9 m: the path sampled one time at a time and vectorised differ in the last bit.)
+    np.testing.assert_allclose(c["x_ref_m"][~inside], flight.reference["x_m"][~inside], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(c["z_ref_m"], flight.reference["z_m"], rtol=0, atol=1e-9)  # the path's
+    for k in crossings:
+        # At the window's end, the shaped x meets the path (the start was solved for it).
+        t1 = k.window_s[1]
+        assert k.x_at(t1)[0] == pytest.approx(flight.path.sample(t1).position_m[0], abs=1e-3)
+    # The forward dash: held at the thrust-borne branch's top until the dash, which starts after
+    # the path has passed that speed and ends on the wing-borne branch.
+    forward = crossings[0]
+    _, t_start, t_end = _span(flight, 2)  # the transition
+    assert t_start < forward.window_s[0] < forward.start_s < forward.end_s < forward.window_s[1] < t_end
 
-    Tipping over when the path moves at ``tip_over_start_speed`` and flying no slower than
-    ``speed_floor`` (the trimmed stall is 7.6 m/s), the vehicle can get ahead of the path by at
-    most ``e_b(t)``, the integral of ``v_cap - v_path`` since the tip-over started, never
-    negative (``v_cap`` = the floor plus 0.2 m/s for the floor's first-order overshoot). In
-    level flight the path outruns the floor and e_b falls back to zero: from then on, the
-    wing-borne band. Checked pointwise, so the RMS follows.
-    """
-    ts = flight.controller.transitions
-    t = flight.time_s
-    (_, t_start, _), (_, _, t_end) = _span(flight, 2), _span(flight, 3)
-    ref = flight.reference
-    v_path = np.hypot(ref["x_dot_m_s"], ref["z_dot_m_s"])
-    t0 = float(t[(t > t_start - 5.0) & (v_path > ts.tip_over_start_speed_m_s)][0])
-    v_cap = ts.speed_floor_m_s + 0.2
-    inside = flight.between(t0, t_end)
-    bound = np.zeros(int(inside.sum()))
-    dt = np.diff(t[inside], prepend=t0)
-    for i, (step, v) in enumerate(zip(dt, v_path[inside], strict=True)):
-        bound[i] = max((bound[i - 1] if i else 0.0) + (v_cap - v) * step, 0.0)
-    ex = flight.x_error_m[inside]
-    # 0.5 m: the lead band: the hover loop's error at the tip-over start plus the wing-borne band.
-    assert np.all(ex <= bound + 0.5)
-    assert float(ex.min()) >= -1.0  # never behind: a stall-out would lag the path
-    # The bound is gone before the level flight ends (the path's 10 m/s outruns the floor),
-    # and from then on the wing-borne loop (a double pole at sqrt(kp) = 1.2 rad/s) closes the
-    # 0.5 m left to the paper's band in ~2.5 s, (1 + w t) exp(-w t) = 0.2: allow 5 s.
-    assert bound[-1] == 0.0
-    peak = int(np.argmax(bound))
-    t_zero = float(t[inside][peak:][bound[peak:] == 0.0][0])
-    caught = flight.between(t_zero + 5.0, t_end)
-    assert float(np.max(np.abs(flight.x_error_m[caught]))) < 0.1
+
+def test_transitions_track_the_reference(flight: Flight) -> None:
+    """Against its reference the 6-DOF vehicle is within the wing-borne band in x everywhere but
+    the dashes themselves (where no steady flight exists to follow it) and the zoom that follows
+    the pull-up (rejoined at the hover's closing speed): the errors against the paper's path in
+    the transitions are the plan's, not the controller's."""
+    c = flight.columns
+    forward, back = flight.controller.reference.crossings
+    ex = c["x_m"] - c["x_ref_m"]
+    # Outside the dashes and 3 s after each (the dash's speed overshoot settling at the wing-borne
+    # loop's 1.2 rad/s: (1 + w t) exp(-w t) = 0.13 after 3 s), 0.5 m.
+    calm = ~(flight.between(forward.start_s, forward.end_s + 3.0) | flight.between(back.start_s, DURATION_S))
+    assert float(np.max(np.abs(ex[calm]))) <= 0.5
+    # The forward dash, centred on the path's own crossing: the path's x error stays within the
+    # plan's offset plus the dash's overshoot, 2 m (measured 3.6 m against the path).
+    inside = flight.between(*forward.window_s)
+    planned = np.abs(c["x_ref_m"] - flight.reference["x_m"])[inside].max()
+    assert float(np.max(np.abs(flight.x_error_m[inside]))) <= planned + 2.0
 
 
 def test_wing_borne_height_band(flight: Flight, pogo: VehicleParams, aero: SegmentModel) -> None:
@@ -328,68 +326,51 @@ def test_wing_borne_height_band(flight: Flight, pogo: VehicleParams, aero: Segme
         assert z_max <= band
         assert z_rms <= band / 2
     # The transition: the tip-over holds the height on thrust alone, then hands it to the wing.
-    # 1 m: weight on neither (a stall-out in the handover) drops the vehicle 1 m in 0.45 s.
+    # 1.5 m: the dash ends on the wing-borne branch faster than the reference and sinking (the
+    # thrust held the height at a pitch falling through the stall); the wing-borne loop, at
+    # its angle-of-attack limit, stops the sink within 1.3 m (measured). A stall-out in the
+    # handover, weight on neither, would drop it 4 m in 0.9 s.
     _, _, z_max, z_rms = _errors(flight, 2)
-    assert z_max <= 1.0
+    assert z_max <= 1.5
     assert z_rms <= 0.5
 
 
-def test_zoom_and_rejoin(flight: Flight) -> None:
-    """Out of the cruise the vehicle pulls up into the vertical, not along the path.
-
-    The pull-up (alpha at its limit, the pitch rising at most at ``pull_up_rate_rad_s``, the
-    thrust holding the entry speed to ``pull_up_keep_deg`` of climb, then bleeding it) climbs
-    higher than the path's own pull-up and slide, and ends past the path's stopping point:
-    the vehicle hovers where it ended, then rejoins the path over ``rejoin_s``. So, after the
-    pull-up, the error against the path is the hover loop's error to its own reference (1 m
-    at most: its overshoot of the hold point after the 3 m/s vertical exit, 0.5 m measured)
-    plus the reference's offset from the path, which :func:`rejoin`'s quintic fades out from
-    the moment the path comes to rest. Both are checked pointwise. The offset itself is the
-    zoom's size (reported in the module docstring); here only its signs, which a zoom must
-    have: above the path and past its stop (a stall-out would be below and short).
-    """
-    c, t = flight.columns, flight.time_s
-    ts = flight.controller.transitions
-    ref = flight.reference
-    hold_start = _first(flight, "vertical", after_s=100.0)
-    descent_end = _span(flight, 8)[1]
-    # Above the path, never below it, from the pull-up on.
-    after = flight.between(_span(flight, 4)[1], descent_end)
-    assert float(flight.z_error_m[after].min()) >= -1.0
-    # The hover loop tracks its reference (hold, then rejoin) within 1 m.
-    hover = flight.between(hold_start + 5.0, descent_end)
-    assert float(np.max(np.abs(c["x_m"][hover] - c["x_ref_m"][hover]))) <= 1.0
-    assert float(np.max(np.abs(c["z_m"][hover] - c["z_ref_m"][hover]))) <= 1.0
-    # The rejoin starts at the first held tick with the path at rest.
-    held = t >= hold_start
-    start = int(np.flatnonzero(held & (np.abs(ref["x_dot_m_s"]) <= REST_SPEED_M_S))[0])
-    offset_x = c["x_ref_m"][start] - ref["x_m"][start]
-    offset_z = c["z_ref_m"][start] - ref["z_m"][start]
-    assert offset_x > 0.0
-    assert offset_z > 0.0
-    u = np.clip((t - t[start]) / ts.rejoin_s, 0.0, 1.0)
-    fade = 1.0 - u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
-    rejoining = flight.between(t[start], descent_end)
-    np.testing.assert_allclose(c["x_ref_m"][rejoining], (ref["x_m"] + offset_x * fade)[rejoining], atol=1e-9)
-    np.testing.assert_allclose(c["z_ref_m"][rejoining], (ref["z_m"] + offset_z * fade)[rejoining], atol=1e-9)
-    tracked = rejoining & hover
-    assert np.all(np.abs(flight.x_error_m[tracked]) <= offset_x * fade[tracked] + 1.0)
-    assert np.all(np.abs(flight.z_error_m[tracked]) <= offset_z * fade[tracked] + 1.0)
-    # Rejoined: from rest + rejoin_s on, the reference is the path and the band is the hover's.
-    rejoined = flight.between(t[start] + ts.rejoin_s, descent_end)
-    assert rejoined.sum() > 1000  # 10 s at least: the descent is long enough to rejoin
-    assert float(np.max(np.abs(flight.x_error_m[rejoined]))) <= 0.2  # 0.2 m: as at touchdown
-    assert float(np.max(np.abs(flight.z_error_m[rejoined]))) <= 0.1  # the paper's band
+def test_the_pull_up_stays_out_of_the_gap(flight: Flight, pogo: VehicleParams, aero: SegmentModel) -> None:
+    """Back from the wing the vehicle never flies a state the corridor says it cannot hold: at
+    every tick of the pull-up its (airspeed, climb) lies on one of the two branches (above the
+    wing-borne one's speed, or below the thrust-borne one's) or on a climb with no gap. So it
+    zooms: above the path, never below it by more than the wing-borne band; then, nose high,
+    it closes the height at the hover's closing speed and rejoins the path for the descent."""
+    c = flight.columns
+    table = flight.controller.branches
+    pull_up = flight.mode_is("pull_up")
+    speed = flight.airspeed_m_s[pull_up]
+    climb = np.arctan2(-c["v_down_m_s"][pull_up], c["v_north_m_s"][pull_up])
+    for v, g in zip(speed, climb, strict=True):
+        here = table.at(float(g))
+        if here is not None:
+            # 0.3 m/s: the branch ends are found to 0.02 m/s and interpolated across 10 deg.
+            assert v >= here.wing_speed_m_s - 0.3 or v <= here.thrust_speed_m_s + 0.3
+    back = flight.controller.reference.crossings[1]
+    after = flight.between(back.start_s, _span(flight, 7)[2])  # to the descent's end
+    assert float(flight.z_error_m[after].min()) >= -0.5  # a zoom, not a fall
+    # Rejoined for the descent's second half: the paper's band in z, 0.2 m in x as at touchdown.
+    _, d0, d1 = _span(flight, 7)
+    late = flight.between(0.5 * (d0 + d1), d1)
+    assert float(np.max(np.abs(flight.z_error_m[late]))) <= 0.1
+    assert float(np.max(np.abs(flight.x_error_m[late]))) <= 0.2
 
 
 def test_no_stall_out(flight: Flight) -> None:
     """Stall-out, quantified: the wing never stalls wing-borne and the attitude never departs.
 
     Wing-borne the outer wing sees the freestream at ``pitch - gamma`` (no slipstream, no
-    rotation to speak of): it stays below the section's lift peak (10 deg at Re 3.6e5) and
-    the airspeed above the floor, 1.3 m/s above the trimmed stall. The pitch follows its
-    command everywhere (the departure of the old controller, the tuck-under at 92 s, left it
-    by 60 deg within a second, pitching at 4-6 rad/s).
+    rotation to speak of): it stays below the section's lift peak (10 deg at Re 3.6e5), but
+    for the first SUDDEN_S of the handover (the dash leaves the flight path below the nose),
+    and the airspeed stays above the wing-borne branch's slowest level flight. The pitch
+    follows its command in every regime once settled, 1 s after each change (five of the
+    attitude loop's time constants, and the nose-up slew out of the zoom with the elevator at
+    its stop while the wing still flies at 3-4 m/s).
     """
     c, t = flight.columns, flight.time_s
     ts = flight.controller.transitions
@@ -397,22 +378,33 @@ def test_no_stall_out(flight: Flight) -> None:
     grid = np.linspace(0.0, 20.0 * DEG, 2001)
     lift_peak = float(grid[np.argmax(section.cl_array(grid))])
     wing = flight.mode_is("wing")
-    assert float(flight.alpha_rad[wing].max()) < lift_peak
+    handover = float(t[wing][0])
+    settled_wing = wing & (t > handover + SUDDEN_S)
+    assert float(flight.alpha_rad[settled_wing].max()) < lift_peak
     assert float(flight.alpha_rad[wing].min()) > -ts.alpha_limit_rad  # never pushed over
-    # 0.1 m/s: the floor is first order at kd = 2.4 /s, the handover dips it by that much.
-    assert float(flight.airspeed_m_s[wing].min()) >= ts.speed_floor_m_s - 0.1
+    level = flight.controller.branches.at(0.0)
+    assert level is not None
+    assert float(flight.airspeed_m_s[wing].min()) >= level.wing_speed_m_s
     error = np.abs(c["pitch_rad"] - c["pitch_cmd_rad"])
-    # 8 deg: the tip-over's 1.25 rad/s ramp start against the 10 rad/s loop, rate / w = 7.2 deg.
-    assert float(error.max()) <= 8.0 * DEG
-    # 2.5 deg wing-borne: the tip-over's pitch-rate transient decaying at the handover.
-    assert float(error[wing].max()) <= 2.5 * DEG
+    modes = c["mode"]
+    changes = t[np.flatnonzero(np.diff(modes) != 0) + 1]
+    settled = np.ones(t.size, dtype=bool)
+    for change in changes:
+        settled &= ~flight.between(change, change + 1.0)
+    # 5 deg: the dashes' ramps (the tip-over's 1.25 rad/s against the 10 rad/s loop: 7 deg at
+    # its peak rate, fed forward) and the zoom's bleed.
+    assert float(error[settled & ~flight.mode_is("landed")].max()) <= 5.0 * DEG
+    # Wing-borne and settled, the pitch is the loop's: 0.5 deg.
+    assert float(error[wing & (t > handover + 3.0)].max()) <= 0.5 * DEG
     assert float(c["pitch_rad"].min()) >= ts.wing_pitch_floor_rad  # no dive
-    # Twice the fastest commanded pitch rate (1.5 rad/s): no runaway rotation about any axis.
+    # No runaway rotation about any axis: a departure spins at 5-10 rad/s; the dashes turn the
+    # nose at up to twice their ramp's 1.25 rad/s mean.
     for axis in ("p", "q", "r"):
-        assert float(np.max(np.abs(c[f"{axis}_body_rad_s"]))) <= 3.0
-    # The speed band with no trim is crossed fast: the ramp's length plus 1 s to gain speed.
+        assert float(np.max(np.abs(c[f"{axis}_body_rad_s"]))) <= 4.0
+    # The gap is crossed fast: the dash ends on the wing-borne branch within its planned time.
+    forward = flight.controller.reference.crossings[0]
     tip = t[flight.mode_is("tip_over")]
-    assert tip[-1] - tip[0] <= (math.pi / 2 - ts.tip_over_pitch_rad) / ts.tip_over_rate_rad_s + 1.0
+    assert tip[-1] - tip[0] <= forward.duration_s + 0.02
 
 
 def test_thrust_vertical_against_level(flight: Flight, pogo: VehicleParams, aero: SegmentModel) -> None:
@@ -445,25 +437,35 @@ def test_sudden_thrust_drops(flight: Flight, pogo: VehicleParams) -> None:
     """Fig. 8's two sudden drops appear, at regime changes rather than at the stall.
 
     Vertical to level: the tip-over runs at full thrust (the height held by the tilting
-    propeller) until the wing flies at 9 m/s; there the wing takes the weight and the thrust
-    falls to what the excess speed allows (none): more than half of it within SUDDEN_S of the
+    propeller) until the wing flies; there the wing takes the weight and the thrust falls to
+    what the excess speed allows (almost none): more than half of it within SUDDEN_S of the
     handover, ten times what the path explains (the paper's mechanism, the lift re-attaching,
-    is here the handover's). Level to vertical: the zoom's thrust, bleeding the speed in the
-    vertical, drops when the hover takes over at the end of the slide into the vertical: more
-    than 1% of the weight, the smallest step legible at Fig. 8's scale.
+    is here the handover's). Level to vertical: the pull-up's thrust, holding its entry speed
+    up the climb, falls to nothing as the climb is reached and gravity bleeds the speed: more
+    than half of it within SUDDEN_S, again ten times what the path asks.
     """
     g = pogo.environment.gravity_m_s2
     mass = pogo.mass.mass_kg
+    path = flight.path
     handover = _first(flight, "wing")
     fall, before = _largest_fall(flight, handover - SUDDEN_S, handover + SUDDEN_S)
     assert before == pytest.approx(pogo.max_thrust_n, rel=0.01)  # the tip-over's full thrust
     assert fall >= 0.5 * before
-    path = flight.path
     assert fall >= 10 * _drag_free_change(path, mass, g, handover - SUDDEN_S, handover + SUDDEN_S)
-    end_of_slide = _first(flight, "vertical", after_s=handover)
-    fall, _ = _largest_fall(flight, end_of_slide - SUDDEN_S, end_of_slide + SUDDEN_S)
-    assert fall >= 0.01 * pogo.weight_n
-    assert fall >= 10 * _drag_free_change(path, mass, g, end_of_slide - SUDDEN_S, end_of_slide + SUDDEN_S)
+    t = flight.time_s
+    zoom = t[flight.mode_is("pull_up")]
+    thrust = flight.columns["thrust_n"][flight.mode_is("pull_up")]
+    # The bleed's start: the pull-up's largest fall within SUDDEN_S.
+    best = (0.0, 0.0, 0.0)
+    for i in range(zoom.size):
+        j = int(np.searchsorted(zoom, zoom[i] + SUDDEN_S))
+        drop = float(thrust[i] - thrust[i:j].min())
+        if drop > best[0]:
+            best = (drop, float(thrust[i]), float(zoom[i]))
+    fall, before, at = best
+    assert fall >= 0.5 * before
+    assert fall >= 0.1 * pogo.weight_n
+    assert fall >= 10 * _drag_free_change(path, mass, g, at, at + SUDDEN_S)
 
 
 def test_the_run_leaves_the_data_of_every_panel_of_figs_7_and_8(flight: Flight) -> None:
@@ -478,7 +480,7 @@ def test_the_run_leaves_the_data_of_every_panel_of_figs_7_and_8(flight: Flight) 
     with (out / "timeseries.csv").open() as f:
         header = f.readline().strip().split(",")
     assert set(TELEMETRY) | {"thrust_n", "time_s"} <= set(header)
-    # The summary's errors are the path's: the zoom's 16.6 m above it, not the hold's 0.7 m.
+    # The summary's errors are the path's: the zoom above it, not the reference's.
     assert summary["tracking"]["z_error_m"]["max"] == pytest.approx(
         float(np.max(np.abs(flight.z_error_m))), rel=1e-9
     )
@@ -527,22 +529,6 @@ def test_strip_command_at_rest_is_the_hover(pogo: VehicleParams, aero: SegmentMo
     assert c.pitch_command_rad == pytest.approx(math.pi / 2, abs=1e-12)
     drag = -plane_loads(aero, math.pi / 2, 0.0, 0.0, weight, 0.0)[0]
     assert c.thrust_n == pytest.approx(weight + drag, rel=1e-9)
-
-
-def test_rejoin_fades_the_offset_smoothly() -> None:
-    path = figure7_path()
-    offset, start, duration = (5.0, 14.0), 180.0, 120.0
-    at_start = rejoin(path.sample(start), offset, start, duration)
-    s0 = path.sample(start)
-    assert at_start.position_m == pytest.approx((s0.position_m[0] + 5.0, s0.position_m[1] + 14.0), abs=1e-12)
-    assert at_start.velocity_m_s == pytest.approx(s0.velocity_m_s, abs=1e-12)  # no step in rate
-    assert rejoin(path.sample(start + duration), offset, start, duration) == path.sample(start + duration)
-    mid = rejoin(path.sample(start + duration / 2), offset, start, duration)
-    sm = path.sample(start + duration / 2)
-    peak = 15.0 / 8.0 / duration  # the quintic's peak rate, at the middle
-    assert mid.velocity_m_s[1] - sm.velocity_m_s[1] == pytest.approx(-14.0 * peak, rel=1e-12)
-    # The peak fade rate, 0.22 m/s, stays below the 0.8 m/s descent where hovering turns unstable.
-    assert 14.0 * peak < 0.8
 
 
 # --- model error: the plant 10% lighter than the policy's model ---------------------------
@@ -597,56 +583,65 @@ def test_a_lighter_plant_still_climbs_on_the_path_and_lands(
     assert c["integral_accel_z_m_s2"][at_top] == pytest.approx(0.1 * g, rel=0.02)
 
 
-def test_a_change_of_cruise_speed_is_not_the_stop(pogo: VehicleParams) -> None:
-    """Slowing from 12 to 10 m/s is not the deceleration to rest that the pull-up aims at.
+# --- the plan: where the path crosses the corridor's gaps --------------------------------
 
-    The regime logic alone, fed the path's own states (perfect tracking; 10 Hz ticks, the
-    logic does not depend on the rate): the stopping point looked for at the first slowing
-    (none within 120 s of cruise at 10 m/s) must be dropped when the slowing ends, so that
-    the pull-up starts ``pull_up_distance_m`` before the real stop (within one tick's 1 m).
-    """
+
+def _plan_of(pogo: VehicleParams, path: LongitudinalPath) -> TrajectoryController:
+    return figure7_controller(pogo, section_curves("naca0012"), path=path)
+
+
+def test_the_forward_dash_holds_the_thrust_borne_branchs_top(pogo: VehicleParams, aero: SegmentModel) -> None:
+    """The Fig. 7 path's forward window opens where the path's airspeed passes the top of the
+    nose-high branch (found here directly on the corridor, with the policy's margins), the
+    reference holds that speed (it never asks for more while nose high) and the dash ramps the
+    pitch from that branch's end to the wing-borne end's, at the crossing rate."""
+    controller = figure7_controller(pogo, section_curves("naca0012"))
+    ts = controller.transitions
+    forward = controller.reference.crossings[0]
+    level = gap_ends(pogo, aero, 0.0, throw_fraction=ts.throw_fraction, stall_margin_rad=ts.stall_margin_rad)
+    assert level is not None
+    hold = forward.x_at(forward.start_s)[1]
+    # 0.1 m/s: the window opens at the path's own climb (0.4 m/s blending out), the ends are
+    # interpolated between the level ones and those 10 deg up.
+    assert hold == pytest.approx(level.thrust_borne.speed_m_s, abs=0.1)
+    x_speed, t0 = forward.profile[2], forward.window_s[0]
+    held = [v for t, v in zip(forward.profile[0], x_speed, strict=True) if t0 + 1.5 <= t <= forward.start_s]
+    assert max(held) - min(held) < 1e-9  # a hold
+    a, b = forward.pitch_rad
+    assert (a, b) == pytest.approx((level.thrust_borne.pitch_rad, level.wing_borne.pitch_rad), abs=0.02)
+    assert forward.duration_s == pytest.approx(abs(b - a) / ts.crossing_pitch_rate_rad_s, rel=1e-9)
+
+
+def test_a_change_of_cruise_speed_crosses_nothing(pogo: VehicleParams) -> None:
+    """Slowing from 12 to 10 m/s on the wing stays on the wing-borne branch: no crossing."""
     path = LongitudinalPath(
         (
             Hover(duration_s=1.0),
             Climb(rate_m_s=0.4, height_m=4.0, ramp_s=2.0),
             Transition(speed_m_s=12.0, duration_s=16.0),
             Level(speed_m_s=12.0, distance_m=200.0),
-            Level(speed_m_s=10.0, distance_m=1500.0, ramp_s=4.0),  # 150 s: the stop is far
+            Level(speed_m_s=10.0, distance_m=300.0, ramp_s=4.0),
             PullUp(climb_rate_m_s=1.5, duration_s=4.0),
             TransitionBack(duration_s=10.0),
             Hover(duration_s=5.0, ramp_s=4.0),
         )
     )
-    controller = figure7_controller(pogo, section_curves("naca0012"), path=path, rate_hz=10.0)
-    modes, xs = [], []
-    for time_s in np.arange(0.0, path.duration_s, 0.1):
-        here = path.sample(float(time_s))
-        (x, z), (vx, vz) = here.position_m, here.velocity_m_s
-        wing_borne = math.hypot(vx, vz) > controller.transitions.wing_speed_m_s
-        pitch = math.atan2(vz, vx) + 0.07 if wing_borne else math.pi / 2
-        state = VehicleState(
-            float(time_s),
-            np.array([x, 0.0, -z]),
-            np.array([vx, 0.0, -vz]),
-            desired_quaternion(pitch),
-            np.zeros(3),
-            0.0,
-            0.0,
-            0.0,
-            1.0,
-            500.0,
+    crossings = _plan_of(pogo, path).reference.crossings
+    assert [c.forward for c in crossings] == [True, False]
+    spans = path.segment_spans()
+    assert spans[2][1] < crossings[0].window_s[0] < crossings[0].window_s[1] <= spans[3][2]
+    assert crossings[1].window_s[0] >= spans[4][2] - 1.0  # not in the 12-to-10 slowing
+
+
+def test_a_path_that_stays_in_the_gap_is_refused(pogo: VehicleParams) -> None:
+    """Levelling off at 5 m/s asks for a steady flight this Pogo has not got: one clear line."""
+    path = LongitudinalPath(
+        (
+            Hover(duration_s=1.0),
+            Climb(rate_m_s=0.4, height_m=4.0, ramp_s=2.0),
+            Transition(speed_m_s=5.0, duration_s=10.0),
+            Level(speed_m_s=5.0, distance_m=50.0),
         )
-        controller.act(float(time_s), state)
-        modes.append(controller.telemetry()["mode"])
-        xs.append(x)
-    pull_up = [i for i, m in enumerate(modes) if m == MODES.index("pull_up")]
-    assert pull_up, "no pull-up"
-    # The stop: where the path's forward speed falls below REST_SPEED_M_S for good (its last
-    # few cm at creeping speed do not count), found on a 1 ms grid.
-    grid = path.sample_arrays(np.arange(0.0, path.duration_s, 0.001))
-    moving = np.flatnonzero(np.abs(grid["x_dot_m_s"]) >= REST_SPEED_M_S)
-    stop_x = float(grid["x_m"][moving[-1] + 1])
-    distance = controller.transitions.pull_up_distance_m
-    # The first tick within the distance: 1 m, a 10 Hz tick at 10 m/s, past its start;
-    # 0.01 m: the controller finds the stop on a 0.1 s grid.
-    assert stop_x - distance - 0.01 <= xs[pull_up[0]] < stop_x - distance + 1.0
+    )
+    with pytest.raises(FieldError, match=r"inside the corridor's gap .* does not cross it"):
+        _plan_of(pogo, path)

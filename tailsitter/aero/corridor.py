@@ -232,8 +232,8 @@ def gap_ends(
         ]
         return max(ok, key=lambda f: abs(f.alpha_rad) if not attached else -abs(f.delta_e_rad), default=None)
 
-    nose_high = (stall, math.radians(120.0), math.radians(1.5))
-    wing = (math.radians(-5.0), stall, math.radians(0.5))
+    nose_high = (stall, math.radians(120.0), math.radians(3.0))
+    wing = (math.radians(-5.0), stall, math.radians(1.0))
 
     def end(
         start: float, step: float, grid: tuple[float, float, float], attached: bool

@@ -115,6 +115,12 @@ class SectionCurves(Protocol):
         """(CL, CD, Cm) in one call: one angle wrap for the three, for the callback."""
         ...
 
+    def coefficients_at(
+        self, alpha_rad: float, cos_alpha: float, sin_alpha: float
+    ) -> tuple[float, float, float]:
+        """:meth:`coefficients` with alpha's cosine and sine given (the strip loop has them)."""
+        ...
+
     def cl_array(self, alpha_rad: ArrayLike) -> NDArray[np.float64]: ...
 
     def cd_array(self, alpha_rad: ArrayLike) -> NDArray[np.float64]: ...
@@ -448,10 +454,17 @@ class SheldahlKlimasSection:
         a = alpha_rad
         if a > math.pi or a < -math.pi:
             a = math.remainder(a, TAU)
+        return self.coefficients_at(a, math.cos(a), math.sin(a))
+
+    def coefficients_at(
+        self, alpha_rad: float, cos_alpha: float, sin_alpha: float
+    ) -> tuple[float, float, float]:
+        a = alpha_rad
+        if a > math.pi or a < -math.pi:
+            a = math.remainder(a, TAU)
         cl, cd = self.lift_drag(a)
         offset = cp_offset(-a if a < 0.0 else a, self.stall_angle_rad, self.blend_rate_per_rad)
-        normal = cl * math.cos(a) + cd * math.sin(a)
-        return cl, cd, -normal * offset
+        return cl, cd, -(cl * cos_alpha + cd * sin_alpha) * offset
 
     def cl_array(self, alpha_rad: ArrayLike) -> NDArray[np.float64]:
         return self.lift.evaluate_array(alpha_rad)
@@ -548,7 +561,17 @@ class GenericSection:
 
     def coefficients(self, alpha_rad: float) -> tuple[float, float, float]:
         r, sigma, a = self._parts(alpha_rad)
-        s, c = math.sin(a), math.cos(a)
+        return self._coefficients(r, sigma, a, math.cos(a), math.sin(a))
+
+    def coefficients_at(
+        self, alpha_rad: float, cos_alpha: float, sin_alpha: float
+    ) -> tuple[float, float, float]:
+        r, sigma, a = self._parts(alpha_rad)
+        return self._coefficients(r, sigma, a, cos_alpha, sin_alpha)
+
+    def _coefficients(
+        self, r: float, sigma: float, a: float, c: float, s: float
+    ) -> tuple[float, float, float]:
         cn90 = self.normal_force_at_90
         cl = (1.0 - sigma) * self.lift_slope_per_rad * r + sigma * cn90 * s * c
         cd = self.zero_lift_drag + sigma * cn90 * s * s

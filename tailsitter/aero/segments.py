@@ -215,6 +215,23 @@ class SegmentModel:
     torque_per_thrust_m: float = 0.0  # Mp / Tp from Eqs. 1-2: C_lp dp / C_T, m
     spin_direction: int = 1  # the propeller's (and its swirl's) sense about +x
     slab_second_moment_m4: float = 1.0  # sum(h ds s^2) over the strips in the jet (swirl_rate)
+    # Each strip's numbers as one plain tuple, in the order segment_wrench unpacks them (attribute
+    # lookups on 20 dataclasses per call cost a fifth of the evaluation); derived, not given.
+    rows: tuple[tuple[float, ...], ...] = dataclasses.field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        rows = []
+        for s in self.segments:
+            (x, y, z), (sx, sy, sz) = s.point, s.span_axis
+            rows.append(
+                (
+                    *(x, y, z, sx, sy, sz, sy, -sz),  # the point, the span axis and the normal's y, z
+                    *(float(s.in_slipstream), float(s.surface), s.area_m2, s.chord_m),
+                    *(s.flap_effectiveness, s.flap_moment_slope, s.jet_factor, s.jet_thickness_m),
+                    *(s.flap_chord_m, s.flap_x_m, y * sy + z * sz),  # the last: the swirl's arm
+                )
+            )
+        object.__setattr__(self, "rows", tuple(rows))
 
     @classmethod
     def from_vehicle(cls, params: VehicleParams, section: SectionCurves) -> SegmentModel:
@@ -260,20 +277,18 @@ def segment_wrench(
     jet_speed = (inflow if inflow > 0.0 else 0.0) + dv
     torque = model.torque_per_thrust_m * thrust_n
     swirl = swirl_rate(torque, jet_speed, rho, model.slab_second_moment_m4, model.spin_direction)
-    section = model.section
+    coefficients = model.section.coefficients_at
+    two_pi, half_rho = 2.0 * math.pi, 0.5 * rho
     fx = fy = fz = mx = my = mz = 0.0
-    for strip in model.segments:
-        x, y, z = strip.point
+    for x, y, z, sx, sy, sz, nz, ny, inside, surface, area, chord, eps, cmd, k, h, cf, xf, arm in model.rows:
         ax = wx - (u + q * z - r * y)
         ay = wy - (v + r * x - p * z)
         az = wz - (w + p * y - q * x)
-        sx, sy, sz = strip.span_axis
-        nz, ny = sy, -sz  # n = x X s = (0, -sz, sy)
-        an = ay * ny + az * nz
+        an = ay * ny + az * nz  # n = x X s = (0, -sz, sy)
         free2 = ax * ax + an * an  # the section-plane speed squared without the jet
-        if strip.in_slipstream:
+        if inside:
             ax -= dv
-            an += swirl * (y * nz - z * ny)  # the swirl (0, -Omega z, Omega y) along n
+            an += swirl * arm  # the swirl (0, -Omega z, Omega y) along n: Omega (y sy + z sz)
         v2 = ax * ax + an * an
         if v2 < 1e-12:
             if forces_out is not None:
@@ -282,17 +297,17 @@ def segment_wrench(
         speed = math.sqrt(v2)
         ca, sa = -ax / speed, -an / speed  # cos and sin of alpha
         alpha = math.atan2(-an, -ax)
-        cl, cd, cm = section.coefficients(alpha)
+        cl, cd, cm = coefficients(alpha, ca, sa)
         # The jet's share, e; none where the jet slows the flow (tail first through one's own
         # slipstream: the vortex ring state, not modelled).
-        jet = (v2 - free2) / v2 if strip.in_slipstream and v2 > free2 else 0.0
-        k = strip.jet_factor
+        jet = (v2 - free2) / v2 if inside and v2 > free2 else 0.0
         if jet > 0.0 and k < 1.0:
             # The jet's share of the pressure's normal force turns no more than its slab's momentum.
             cn = cl * ca + (cd - cd0) * sa
-            bound = 2.0 * math.pi * k * abs(sa * ca)
-            if abs(cn) > bound:
-                ratio = bound / abs(cn)
+            bound = two_pi * k * abs(sa * ca)
+            size = cn if cn >= 0.0 else -cn
+            if size > bound:
+                ratio = bound / size
                 ct = (cd - cd0) * ca - cl * sa  # the pressure's chordwise part, aft positive
                 cn *= 1.0 - jet * (1.0 - ratio)
                 ct *= 1.0 - jet * (1.0 - ratio * ratio)  # toward the plate's normal as it binds
@@ -300,31 +315,31 @@ def segment_wrench(
                 cd = cd0 + cn * sa + ct * ca
                 cm *= 1.0 - jet * (1.0 - ratio)
         flap = 0.0  # the jet's share of the control surface's lift coefficient
-        if strip.surface != NO_SURFACE:
-            delta = deflections[strip.surface]
+        if surface >= 0.0:
+            delta = deflections[int(surface)]
             if delta != 0.0:
                 free = 1.0 - jet
                 if free > 0.0:
                     # The freestream's share: a flap on a wing at alpha, fading past stall.
                     rr = alpha - math.pi * round(alpha / math.pi)  # from the nearer of 0 and 180 deg
                     attached = 1.0 - beard_sigma(rr, FLAP_STALL_RAD, FLAP_BLEND_PER_RAD)
-                    de = free * strip.flap_effectiveness * delta
-                    dm = free * strip.flap_moment_slope * delta
+                    de = free * eps * delta
+                    dm = free * cmd * delta
                     c2 = ca * ca
                     cl += de * c2 * (attached * cla + 2.0 * (1.0 - attached))
                     cd += 2.0 * (1.0 - attached) * de * sa * ca
                     cm += dm * c2 * (attached + 2.0 * (1.0 - attached) / cla)
                 if jet > 0.0:
                     # The jet's share: the flap-chord strip, its lift bounded by turning its slab.
-                    turned = 2.0 * strip.jet_thickness_m * abs(ca)  # the slab's axial mass flux
-                    flap = jet * delta * min(cla * strip.flap_chord_m, turned) / strip.chord_m
-        qs = 0.5 * rho * v2 * strip.area_m2
+                    turned = 2.0 * h * abs(ca)  # the slab's axial mass flux
+                    flap = jet * delta * min(cla * cf, turned) / chord
+        qs = half_rho * v2 * area
         lift, drag = qs * cl / speed, qs * cd / speed
         # F = L (-an x + ax n) + D (ax x + an n), with n = (0, ny, nz).
         f_x = -lift * an + drag * ax
         f_n = lift * ax + drag * an
         f_y, f_z = f_n * ny, f_n * nz
-        moment = qs * strip.chord_m * cm
+        moment = qs * chord * cm
         fx += f_x
         fy += f_y
         fz += f_z
@@ -335,7 +350,6 @@ def segment_wrench(
             lift = qs * flap / speed  # along Lhat, at the surface's quarter chord
             g_x, g_n = -lift * an, lift * ax
             g_y, g_z = g_n * ny, g_n * nz
-            xf = strip.flap_x_m
             fx += g_x
             fy += g_y
             fz += g_z

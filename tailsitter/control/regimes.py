@@ -89,6 +89,7 @@ class TransitionManeuvers:
 
 
 DASH_TIMEOUT = 2.0  # a tip-over that has not reached the wing in this many of its times ends
+PULL_UP_EXIT_MARGIN_M_S = 0.5  # a pull-up ends this close above its end speed (it bleeds to it)
 MIN_WING_SPEED_M_S = 2.0  # slower than this the reference is nose high whatever the corridor
 NOSE_HIGH_CLIMB_RAD = math.radians(60.0)  # climbing steeper than this, the reference is nose high
 
@@ -140,7 +141,7 @@ class RegimeMachine:
                 airspeed_m_s >= c.exit_speed_m_s or time_s >= c.start_s + DASH_TIMEOUT * c.duration_s
             ):
                 self.crossing, self._branch = None, "wing"
-            elif not c.forward and airspeed_m_s <= c.exit_speed_m_s:
+            elif not c.forward and airspeed_m_s <= c.exit_speed_m_s + PULL_UP_EXIT_MARGIN_M_S:
                 self.crossing, self._branch = None, "vertical"
         if self.crossing is None and self._next < len(self.crossings):
             upcoming = self.crossings[self._next]

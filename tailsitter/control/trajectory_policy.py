@@ -72,6 +72,7 @@ MIN_SINE = 0.1  # a dash's height-holding thrust divides by sin(pitch): not belo
 # Nose high, the corridor's steady flight is looked up for references faster than this, on
 # flight paths shallower than this (vertical climbs and descents are hover).
 MIN_TABLED_SPEED_M_S, TABLED_CLIMB_RAD = 1.0, math.radians(60.0)
+ROW_ALPHA_GRID_RAD = (math.radians(-20.0), math.radians(120.0), math.radians(3.0))  # the tables' search
 
 
 class TrajectoryController:
@@ -168,9 +169,12 @@ class TrajectoryController:
                     stall_margin_rad=ts.stall_margin_rad,
                 )
 
+            throw = ts.throw_fraction * limits.elevator_rad
+
             def flight(gamma: float, speed: float) -> SteadyFlight | None:
                 assert aero is not None
-                ok = [f for f in steady_flights(params, aero, speed, gamma) if limits.feasible(f)]
+                found = steady_flights(params, aero, speed, gamma, alpha_grid_rad=ROW_ALPHA_GRID_RAD)
+                ok = [f for f in found if limits.feasible(f) and abs(f.delta_e_rad) <= throw]
                 return max(ok, key=limits.throw_margin_rad, default=None)
 
             self.branches = BranchTable(ends, flight)
