@@ -175,6 +175,7 @@ def simulate_longitudinal(
     record_dt_s: float = 0.05,
     initial: PlaneState | None = None,
     progress: Callable[[float], None] | None = None,
+    plant_mass_kg: float | None = None,
 ) -> LongitudinalRun:
     """Fly ``path`` with the paper's point mass and generator; record every ``record_dt_s``.
 
@@ -186,6 +187,8 @@ def simulate_longitudinal(
     theta_c does not depend on the pitch). ``progress`` is called with the simulated time
     after each block of steps; a ``KeyboardInterrupt`` (raised by it or by Ctrl-C) ends the
     run early, and what was flown up to then is returned with ``interrupted`` set.
+    ``plant_mass_kg`` (default: the model's) is model error: the generator designs on
+    ``model``, the point mass it flies has this mass (its forces divided by it).
     """
     if not pitch_gain_per_s > 0.0:
         raise ValueError(f"the pitch gain a must be positive, got {pitch_gain_per_s}")
@@ -202,7 +205,8 @@ def simulate_longitudinal(
         initial = PlaneState(*start.position_m, *start.velocity_m_s, theta0)
 
     rec = np.empty((n_steps // every + 1, 13))
-    rhs = _fast_rhs(model, gains, pitch_gain_per_s)
+    ratio = 1.0 if plant_mass_kg is None else model.mass_kg / plant_mass_kg
+    rhs = _fast_rhs(model, gains, pitch_gain_per_s, ratio)
     outputs = _outputs(model, gains)
     x, z, u, w, th = (
         initial.x_m,
@@ -291,10 +295,12 @@ def _references(path: ReferencePath, times_s: list[float]) -> list[_Reference]:
 
 
 def _fast_rhs(
-    model: PointMass, gains: TrajectoryGains, pitch_gain_per_s: float
+    model: PointMass, gains: TrajectoryGains, pitch_gain_per_s: float, mass_ratio: float = 1.0
 ) -> Callable[[float, float, float, float, float, _Reference], _Rates]:
     """The state derivative of :func:`derivatives` in local floats, for the inner loop (the
-    same equations; ``tests/test_longitudinal.py`` checks that the two agree)."""
+    same equations; ``tests/test_longitudinal.py`` checks that the two agree). ``mass_ratio``
+    is the model's mass over the plant's: the forces the generator asks for, on the plant."""
+    r = mass_ratio
     lift_drag = model.section.lift_drag
     k_aero = model.aero_factor_per_m
     g = model.gravity_m_s2
@@ -322,8 +328,8 @@ def _fast_rhs(
         return (
             u,
             w,
-            ax + t_over_m * cos(th),  # Eq. 39
-            az - g + t_over_m * sin(th),
+            r * ax + r * t_over_m * cos(th),  # Eq. 39 (r = 1 without model error: exact)
+            r * az - g + r * t_over_m * sin(th),
             a * error,  # Eq. 31
         )
 

@@ -540,28 +540,3 @@ def figure8_windows(path: LongitudinalPath, margin_s: float = 8.0) -> tuple[tupl
             windows[-1] = (windows[-1][0], end + margin_s)
         previous = kind
     return tuple(windows)
-
-
-def rejoin(
-    sample: PathSample, offset_m: tuple[float, float], start_s: float, duration_s: float
-) -> PathSample:
-    """``sample`` moved by ``offset_m``, the offset fading out over ``duration_s`` from ``start_s``.
-
-    The offset fades on the paths' quintic smoothstep (zero rate and
-    acceleration at both ends): the reference adds ``offset (1 - s)``, ``-offset s'``,
-    ``-offset s''``, and the generator rejoins a path it left without a step in its command.
-    The fade's peak rate is ``15/8 |offset| / duration_s``.
-    """
-    u = (sample.time_s - start_s) / duration_s
-    if u >= 1.0:
-        return sample
-    u = max(u, 0.0)
-    s, ds, dds = _s(u), _s_prime(u) / duration_s, _s_second(u) / duration_s**2
-    (px, pz), (vx, vz), (ax, az) = sample.position_m, sample.velocity_m_s, sample.acceleration_m_s2
-    ox, oz = offset_m
-    return dataclasses.replace(
-        sample,
-        position_m=(px + ox * (1.0 - s), pz + oz * (1.0 - s)),
-        velocity_m_s=(vx - ox * ds, vz - oz * ds),
-        acceleration_m_s2=(ax - ox * dds, az - oz * dds),
-    )

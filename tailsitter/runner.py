@@ -282,12 +282,13 @@ def _fly_mujoco(
     progress: Callable[[float, float], None] | None,
 ) -> tuple[_Flown, Any]:
     """The 6-DOF flight: the loop of :func:`fly` with the safety monitor and block writes."""
+    plant = scenario.plant_params()  # the flown vehicle (model error), the policy's is params
     sim = Simulator(
-        params,
+        plant,
         timestep_s=scenario.simulation.timestep_s,
         aero=scenario.simulation.aero,
-        initial=scenario.initial_state(params),
-        section=section_curves(scenario.simulation.sections, reynolds=scenario.simulation.reynolds),
+        initial=scenario.initial_state(plant),
+        section=section_curves(scenario.simulation.sections, reynolds=scenario.plant_reynolds),
         wind_ned_m_s=scenario.simulation.wind_ned_m_s,
     )
     policy = build_policy(scenario, params)

@@ -16,6 +16,11 @@ The schema, table by table (every key optional unless marked required)::
     [vehicle.overrides]            # any vehicle parameter, as in the vehicle file
     mass.mass_kg = 0.4
 
+    [model_error]                  # the flown vehicle only (every controller keeps the above)
+    reynolds = 1.6e5               # its NACA 0012 table (default: simulation.reynolds)
+    [model_error.overrides]        # its parameters, as in [vehicle.overrides]
+    mass.mass_kg = 0.315
+
     [simulation]
     duration_s = 45.0              # required
     timestep_s = 0.001             # physics step
@@ -104,6 +109,29 @@ class VehicleSpec:
 
 
 @dataclasses.dataclass(frozen=True)
+class ModelErrorSpec:
+    """Model error: how the flown vehicle differs from the one every controller is designed on.
+
+    ``overrides`` are vehicle parameters of the plant only (as in ``[vehicle.overrides]``);
+    ``reynolds`` is the plant's NACA 0012 table (default: ``simulation.reynolds``, the design's).
+    """
+
+    overrides: schema.Settings = dataclasses.field(default_factory=schema.Settings)
+    reynolds: float | None = schema.spec(None, gt=0.0)
+
+    def __post_init__(self) -> None:
+        if self.reynolds is not None:
+            _check_reynolds(self.reynolds)
+
+
+def _check_reynolds(reynolds: float) -> None:
+    known = available_reynolds()
+    if not any(math.isclose(reynolds, re, rel_tol=1e-6) for re in known):
+        listed = ", ".join(f"{re:.3g}" for re in known)
+        raise FieldError("reynolds", f"no NACA 0012 table at {reynolds:.3g}; expected one of: {listed}")
+
+
+@dataclasses.dataclass(frozen=True)
 class SimulationSpec:
     duration_s: float = schema.spec(gt=0.0, le=7200.0)
     timestep_s: float = schema.spec(0.001, gt=0.0, le=0.01)
@@ -115,12 +143,7 @@ class SimulationSpec:
     plant: Literal["mujoco", "longitudinal"] = "mujoco"
 
     def __post_init__(self) -> None:
-        known = available_reynolds()
-        if not any(math.isclose(self.reynolds, re, rel_tol=1e-6) for re in known):
-            listed = ", ".join(f"{re:.3g}" for re in known)
-            raise FieldError(
-                "reynolds", f"no NACA 0012 table at {self.reynolds:.3g}; expected one of: {listed}"
-            )
+        _check_reynolds(self.reynolds)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -319,6 +342,7 @@ class Scenario:
     controller: ControllerSpec = ControllerSpec()
     reference: ReferenceSpec = ReferenceSpec()
     record: RecordSpec = RecordSpec()
+    model_error: ModelErrorSpec = ModelErrorSpec()
     source: str = ""  # the file it was read from (set by the loader, not a key of the file)
 
     def __post_init__(self) -> None:
@@ -329,6 +353,10 @@ class Scenario:
         if any(self.simulation.wind_ned_m_s) and self.simulation.aero != "full":
             raise FieldError(
                 "simulation.wind_ned_m_s", 'wind needs aero = "full" (the hover model has no freestream)'
+            )
+        if self.simulation.plant == "longitudinal" and self.model_error != ModelErrorSpec():
+            raise FieldError(
+                "model_error", 'the point-mass model flies the vehicle it designs on (plant = "mujoco" only)'
             )
         if self.simulation.plant == "longitudinal" and self.controller.kind != "trajectory":
             raise FieldError("controller.kind", "the longitudinal model flies the trajectory generator only")
@@ -404,6 +432,22 @@ class Scenario:
             raise InputError(
                 self.source or "scenario", f"vehicle.overrides.{error.key}", error.message
             ) from None
+
+    def plant_params(self) -> VehicleParams:
+        """The flown vehicle: :meth:`vehicle_params` with ``[model_error.overrides]`` applied."""
+        params = self.vehicle_params()
+        if not self.model_error.overrides:
+            return params
+        try:
+            return with_overrides(params, self.model_error.overrides.as_dict(), self.source)
+        except InputError as error:
+            key = f"model_error.overrides.{error.key}"
+            raise InputError(self.source or "scenario", key, error.message) from None
+
+    @property
+    def plant_reynolds(self) -> float:
+        """The flown wing's NACA 0012 table."""
+        return self.simulation.reynolds if self.model_error.reynolds is None else self.model_error.reynolds
 
     def initial_state(self, params: VehicleParams) -> InitialState:
         """The start of the run; random choices drawn from the scenario's seed."""
@@ -491,7 +535,7 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None, seed: in
             raise InputError("--set", error.key, error.message) from None
         line = schema.locate(path.read_text(encoding="utf-8"), error.key)
         raise InputError(str(path), error.key, error.message, line) from None
-    scenario.vehicle_params()
+    scenario.plant_params()
     return scenario
 
 

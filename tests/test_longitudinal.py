@@ -102,6 +102,38 @@ def test_errors_stay_within_the_papers_band(run: LongitudinalRun) -> None:
     assert np.all(np.isfinite(run.series.thrust_n))
 
 
+def test_without_feedback_the_errors_grow_to_tens_of_metres(
+    model: PointMass, path: LongitudinalPath, run: LongitudinalRun
+) -> None:
+    """The paper's 0.1 m is the generator's feedback (Eq. 42), not the feed-forward alone: with
+    the gains near zero (Eqs. 43-46 then only invert the path's acceleration, open loop), the
+    pitch lag of Eq. 31 (0.1 s) tilts the thrust off its command through every change of the
+    path, and nothing brings the errors back: they grow without bound, to tens of metres over
+    the flight (here, to more than 20 m), a hundred times the closed loop's."""
+    open_loop = simulate_longitudinal(model, path, TrajectoryGains(kp_per_s2=1e-9, kd_per_s=1e-9), A_PER_S)
+    worst = max(
+        float(np.max(np.abs(open_loop.series.x_error_m))), float(np.max(np.abs(open_loop.series.z_error_m)))
+    )
+    closed = max(float(np.max(np.abs(run.series.x_error_m))), float(np.max(np.abs(run.series.z_error_m))))
+    assert worst > 20.0
+    assert worst > 100 * closed
+
+
+def test_a_heavier_plant_sags_by_its_weight_over_kp(model: PointMass, path: LongitudinalPath) -> None:
+    """Model error: the generator asks for forces on the model's mass, the plant is 10% heavier.
+    Its accelerations are the asked ones over 1.1, so holding it up takes asking for 1.1 g:
+    the extra 0.1 g can only come from Eq. 42's position term, ``kp e = -0.1 g``, the height
+    settling 0.1 g / kp = 0.157 m below the path (kp = 6.25 /s^2), in the steady climb and in
+    the level flight alike (the lift is the plant's too, over the same mass). 2%: the settling
+    after each change, 30 s at the closed loop's 2.5 rad/s."""
+    heavy = simulate_longitudinal(model, path, GAINS, A_PER_S, plant_mass_kg=1.1 * model.mass_kg)
+    sag = 0.1 * model.gravity_m_s2 / GAINS.kp_per_s2
+    spans = {kind: (t0, t1) for kind, t0, t1 in path.segment_spans() if kind in ("climb", "level")}
+    for t0, t1 in spans.values():
+        steady = _between(heavy, t0 + 30.0, t1)
+        assert float(np.mean(heavy.series.z_error_m[steady])) == pytest.approx(-sag, rel=0.02)
+
+
 def test_vertical_flight_tracks_exactly(run: LongitudinalRun) -> None:
     """Climbing or descending nose up, alpha is 0 or 180 deg where CL = 0: theta_c = pi/2 =
     theta, nothing lags, and Eq. 42 with zero initial error keeps the error at zero."""
