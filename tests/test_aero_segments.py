@@ -14,7 +14,7 @@ from tailsitter.aero.hover import elevons_from_aileron_elevator, propeller_torqu
 from tailsitter.aero.sections import section_curves
 from tailsitter.aero.segments import NO_SURFACE, SegmentModel, control_moments, segment_wrench
 from tailsitter.aero.trim import trim_level_flight
-from tailsitter.control.attitude import control_effectiveness
+from tailsitter.control.attitude import control_effectiveness, tail_first_sink_limit
 
 ZERO = (0.0, 0.0, 0.0)
 
@@ -112,6 +112,34 @@ def test_zero_airspeed_ratios_to_the_papers_hover_model(pogo: VehicleParams, mod
     ratios = [f / p for f, p in zip(full, paper, strict=True)]
     assert all(r > 0.0 for r in ratios)  # same signs: the gains' sign checks hold for both
     assert ratios == pytest.approx([0.1125, 0.4558, 0.4126], abs=5e-4)
+
+
+def test_sinking_tail_first_costs_the_aileron_first(pogo: VehicleParams, model: SegmentModel) -> None:
+    """Sinking nose up, the outer elevons (outside the jet) meet the air from their trailing
+    edge, and their aileron moment opposes the jet's: the aileron fades and changes sign, the
+    elevator and rudder (in the jet) barely change. The limit the 6-DOF policy sinks at is
+    where the aileron keeps half its power: there, to the bisection's 1 mm/s, half; both other
+    channels above 0.8; with less thrust (a weaker jet against the same air) it comes sooner.
+    """
+    thrust = pogo.weight_n
+    limit = tail_first_sink_limit(model, thrust, 0.5)
+    rest = control_moments(model, ZERO, ZERO, thrust, ZERO)[1]
+
+    def ratios(speed: float, t: float = thrust) -> list[float]:
+        slopes = control_moments(model, (-speed, 0.0, 0.0), ZERO, t, ZERO)[1]
+        at_rest = control_moments(model, ZERO, ZERO, t, ZERO)[1]
+        return [b / r for b, r in zip(slopes, at_rest, strict=True)]
+
+    assert ratios(limit)[0] > 0.5 > ratios(limit + 1e-3)[0]
+    assert min(ratios(limit)[1:]) > 0.8
+    assert all(b < 0.0 for b in rest[:2])
+    # The aileron's sign changes between 1 and 1.3 m/s at the weight (descending at the sum of
+    # the path's 0.4 m/s and the 1 m/s hover closing speed would reverse it).
+    assert ratios(1.0)[0] > 0.0 > ratios(1.3)[0]
+    assert tail_first_sink_limit(model, 0.9 * thrust, 0.5) < limit
+    assert tail_first_sink_limit(model, thrust, 0.25) > limit
+    with pytest.raises(ValueError, match="fraction"):
+        tail_first_sink_limit(model, thrust, 1.0)
 
 
 def test_undeflected_surfaces_add_nothing(pogo: VehicleParams, model: SegmentModel) -> None:

@@ -17,6 +17,7 @@ from tailsitter.aero.sections import SheldahlKlimasSection
 from tailsitter.control.trajectory import (
     PointMass,
     TrajectoryGains,
+    ab_terms,
     aero_acceleration,
     angle_of_attack,
     desired_quaternion,
@@ -238,9 +239,37 @@ def test_feedback_terms_by_hand(model: PointMass) -> None:
     assert b_term == pytest.approx(-9.81 + k * (-1 * cd + 3 * cl) + 0.1 + 5.0 * -0.2 + 6.25 * -0.3, rel=1e-14)
 
 
+def test_the_sink_limit_narrows_only_the_downward_closing() -> None:
+    """Nose-up gains (0.64, 1.6) closing at 1 m/s, sinking at most 0.78 m/s, the path sinking
+    at 0.4 m/s: 5 m above it (k e = 0.4 * 5 = 2 m/s, clipped) the z term is
+    kd (z' - zd' + min(1, 0.78 - 0.4)) = 0 at z' = -0.78 m/s, the limit; 5 m below it, the
+    climb closes at the full 1 m/s; x is untouched. Without the limit, 5 m above closes at 1.4.
+    """
+    gains = TrajectoryGains(0.64, 1.6, closing_speed_limit_m_s=1.0, sink_speed_limit_m_s=0.78)
+    ref = _at((0.0, 10.0), (0.0, -0.4))
+    _, b_above = ab_terms(0.0, 0.0, 0.0, gains, (0.0, 15.0), (0.0, -0.78), ref)
+    assert b_above == pytest.approx(0.0, abs=1e-15)
+    _, b_below = ab_terms(0.0, 0.0, 0.0, gains, (0.0, 5.0), (0.0, 0.6), ref)
+    assert b_below == pytest.approx(0.0, abs=1e-15)  # 0.6 = -0.4 + 1.0
+    a_term, _ = ab_terms(0.0, 0.0, 0.0, gains, (3.0, 10.0), (-1.0, -0.4), ref)
+    assert a_term == pytest.approx(0.0, abs=1e-15)  # x closes at 1 m/s both ways
+    unlimited = TrajectoryGains(0.64, 1.6, closing_speed_limit_m_s=1.0)
+    _, b_free = ab_terms(0.0, 0.0, 0.0, unlimited, (0.0, 15.0), (0.0, -1.4), ref)
+    assert b_free == pytest.approx(0.0, abs=1e-15)
+    # The path sinking faster than the limit is followed, an error above it closed no faster
+    # than a 0.25 m one in the linear range: at 0.4 * 0.25 = 0.1 m/s.
+    steep = _at((0.0, 10.0), (0.0, -1.0))
+    _, b_steep = ab_terms(0.0, 0.0, 0.0, gains, (0.0, 15.0), (0.0, -1.1), steep)
+    assert b_steep == pytest.approx(0.0, abs=1e-15)
+    _, b_near = ab_terms(0.0, 0.0, 0.0, gains, (0.0, 10.2), (0.0, -1.0), steep)
+    assert b_near == pytest.approx(1.6 * 0.4 * 0.2, rel=1e-12)  # linear: kp e
+
+
 def test_gains_and_model_are_validated(pogo: VehicleParams) -> None:
     with pytest.raises(ValueError, match="kp and kd must be positive"):
         TrajectoryGains(0.0, 1.0)
+    with pytest.raises(ValueError, match="sink speed limit must be positive"):
+        TrajectoryGains(0.64, 1.6, sink_speed_limit_m_s=0.0)
     # s^3 + kd s^2 + kp s + ki is Hurwitz iff ki < kp kd (all positive): 0.64 * 1.6 = 1.024.
     TrajectoryGains(0.64, 1.6, ki_per_s3=1.02)
     with pytest.raises(ValueError, match="ki must lie in"):

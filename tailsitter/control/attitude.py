@@ -110,6 +110,29 @@ class ControlPower:
         return (b[0] * k, b[1] * k, b[2] * k)
 
 
+def tail_first_sink_limit(model: SegmentModel, thrust_n: float, fraction: float) -> float:
+    """The tail-first sink speed (m/s) at which the full model's aileron keeps ``fraction`` of
+    its power at rest, at ``thrust_n``; bisection to 1 mm/s on 0-5 m/s.
+
+    Sinking nose up, the air meets the outer elevons (outside the jet) from their trailing
+    edge and their aileron moment opposes the jet's: for the Pogo at the weight the aileron
+    keeps 0.47 of its power at 0.8 m/s and changes sign near 1.14 m/s (10% less thrust: 1.08).
+    The elevator and rudder, in the jet, keep 0.86 at 0.8 m/s.
+    """
+    if not 0.0 < fraction < 1.0:
+        raise ValueError(f"fraction must lie in (0, 1), got {fraction}")
+    zero = (0.0, 0.0, 0.0)
+    rest = control_moments(model, zero, zero, thrust_n, zero)[1][0]
+    lo, hi = 0.0, 5.0
+    while hi - lo > 1e-3:
+        mid = 0.5 * (lo + hi)
+        if control_moments(model, (-mid, 0.0, 0.0), zero, thrust_n, zero)[1][0] / rest > fraction:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
 @dataclasses.dataclass(frozen=True, slots=True)
 class MomentCancellation:
     """What the attitude loop needs to fly like a rigid body over the full envelope

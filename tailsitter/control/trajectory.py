@@ -91,7 +91,11 @@ class TrajectoryGains:
     backwards. ``closing_speed_limit_m_s`` (also an addition, infinite by default) writes the
     feedback as ``kd (e' + (kp / kd) e)`` and clips the second term, the speed at which a
     position error is closed: a large error is then made up at that speed, not by a large
-    acceleration (a saturated PD, the same law for small errors).
+    acceleration (a saturated PD, the same law for small errors). ``sink_speed_limit_m_s``
+    (an addition, infinite by default) narrows that clip on z where it would close an error
+    sinking faster than the limit (``z' >= -limit`` unless the path itself sinks faster): a
+    tailsitter descending tail first loses its aileron (the outer elevons meet the air from
+    the trailing edge), so the 6-DOF policy closes a height error no faster than it keeps it.
 
     ``ki_per_s3`` (an addition, zero by default) is integral action: with ``E`` the integral
     of the error, ``E''' + kd E'' + kp E' + ki E = 0``, stable for ``0 <= ki < kp kd``
@@ -106,6 +110,7 @@ class TrajectoryGains:
     feedback_limit_m_s2: float = math.inf
     closing_speed_limit_m_s: float = math.inf
     ki_per_s3: float = 0.0
+    sink_speed_limit_m_s: float = math.inf
 
     def __post_init__(self) -> None:
         # Eq. 42 is stable for kp > 0, kd > 0 (Routh-Hurwitz for a second-order system).
@@ -115,6 +120,8 @@ class TrajectoryGains:
             raise ValueError(f"the feedback limit must be positive, got {self.feedback_limit_m_s2}")
         if not self.closing_speed_limit_m_s > 0.0:
             raise ValueError(f"the closing speed limit must be positive, got {self.closing_speed_limit_m_s}")
+        if not self.sink_speed_limit_m_s > 0.0:
+            raise ValueError(f"the sink speed limit must be positive, got {self.sink_speed_limit_m_s}")
         if not 0.0 <= self.ki_per_s3 < self.kp_per_s2 * self.kd_per_s:
             raise ValueError(f"ki must lie in [0, kp kd) for stability, got {self.ki_per_s3}")
 
@@ -196,6 +203,20 @@ def feedback_terms(
     return a_term, b_term, alpha, cl, cd
 
 
+SINK_LINEAR_BAND_M = 0.25  # above the path by less, the sink limit leaves the position term alone
+
+
+def closing_bounds(gains: TrajectoryGains, zd_dot_m_s: float) -> tuple[float, float]:
+    """The clip of z's position term ``(kp / kd) e``, m/s: ``-closing`` below the path, and
+    above it ``closing`` narrowed so that the vehicle sinks no faster than the sink limit
+    (``zd' - high >= -limit``), but never below the term of a :data:`SINK_LINEAR_BAND_M`
+    error: where the path itself sinks near the limit or faster, the loop stays linear near
+    it (else the error there would be left to the integral alone)."""
+    closing = gains.closing_speed_limit_m_s
+    band = gains.kp_per_s2 / gains.kd_per_s * SINK_LINEAR_BAND_M
+    return -closing, min(closing, max(gains.sink_speed_limit_m_s + zd_dot_m_s, band))
+
+
 def ab_terms(
     gravity_m_s2: float,
     aero_x_m_s2: float,
@@ -212,15 +233,17 @@ def ab_terms(
     xd_dot, zd_dot = reference.velocity_m_s
     xd_ddot, zd_ddot = reference.acceleration_m_s2
     kp, kd, cap = gains.kp_per_s2, gains.kd_per_s, gains.feedback_limit_m_s2
-    closing = gains.closing_speed_limit_m_s
-    if closing == math.inf:
+    closing, sink = gains.closing_speed_limit_m_s, gains.sink_speed_limit_m_s
+    if closing == math.inf and sink == math.inf:
         fx = kd * (x_dot - xd_dot) + kp * (x - xd)
         fz = kd * (z_dot - zd_dot) + kp * (z - zd)
     else:
-        # kd (e' + (kp/kd) e) with the position term, the speed at which an error closes, capped.
+        # kd (e' + (kp/kd) e) with the position term, the speed at which an error closes, capped;
+        # above the path, the vehicle sinks at z_d' - that term: no faster than the sink limit.
         k = kp / kd
+        low, high = closing_bounds(gains, zd_dot)
         fx = kd * (x_dot - xd_dot + min(max(k * (x - xd), -closing), closing))
-        fz = kd * (z_dot - zd_dot + min(max(k * (z - zd), -closing), closing))
+        fz = kd * (z_dot - zd_dot + min(max(k * (z - zd), low), high))
     if cap != math.inf:
         fx = min(max(fx, -cap), cap)
         fz = min(max(fz, -cap), cap)
