@@ -583,6 +583,53 @@ def test_a_lighter_plant_still_climbs_on_the_path_and_lands(
     assert c["integral_accel_z_m_s2"][at_top] == pytest.approx(0.1 * g, rel=0.02)
 
 
+CRUISE_END_S = 165.0  # Fig. 7's level flight ends at 163 s, the pull-up at 167 s
+EARLY_STALL = ["model_error.reynolds=1.6e5"]  # the plant's wing: NACA 0012 at Re 1.6e5
+
+
+def test_stall_protection_recovers_a_wing_that_stalls_earlier() -> None:
+    """The policy, designed on the Re 3.6e5 wing (lift peak 10 deg), flying a plant whose wing
+    has Re 1.6e5's (Sheldahl & Klimas: CL 0.85 at 9 deg, 0.13 at 10 deg, the peak at 9 deg, on
+    the policy's 9 deg limit). The tip-over hands over at the limit with the flight path still
+    falling; on this wing that is a stall, and the moment cancellation, the design wing's,
+    expects lift behind the CM that is not there: the nose rises past its command, deeper
+    into the stall. The stall protection lowers the pitch bound by the integral of the
+    measured excess. Without it (``stall_relief_per_s = 0``) the same plant dives into the
+    ground before 105 s; with it the outer wing is back below this wing's peak within
+    SUDDEN_S of the handover, the protection winds out, and the cruise holds the paper's band.
+    """
+    section = section_curves("naca0012", reynolds=1.6e5)
+    grid = np.linspace(0.0, 20.0 * DEG, 2001)
+    peak = float(grid[np.argmax(section.cl_array(grid))])
+    assert peak == pytest.approx(9.0 * DEG, abs=0.05 * DEG)
+    unprotected = run(
+        load_scenario(
+            "fig7_transition_6dof",
+            [*EARLY_STALL, "controller.transitions.stall_relief_per_s=0", "simulation.duration_s=105"],
+        ),
+        None,
+    )
+    assert unprotected.status == "crashed"
+    result = run(
+        load_scenario("fig7_transition_6dof", [*EARLY_STALL, f"simulation.duration_s={CRUISE_END_S}"]), None
+    )
+    assert result.status == "ok", result.message
+    c = result.columns
+    t = c["time_s"]
+    gamma = np.arctan2(-c["v_down_m_s"], c["v_north_m_s"])  # the path's plane is north-up
+    alpha = c["pitch_rad"] - gamma
+    wing = c["mode"] == MODES.index("wing")
+    handover = float(t[wing][0])
+    relief = c["stall_relief_rad"]
+    assert float(relief[wing & (t < handover + SUDDEN_S)].max()) > 1.0 * DEG  # it acted
+    assert float(alpha[wing & (t > handover + SUDDEN_S)].max()) < peak
+    assert float(relief[wing & (t > handover + 5.0)].max()) == 0.0  # wound out, alpha below 9
+    # The cruise (103-163 s) within the paper's 0.5 m, as the nominal plant's: the generator
+    # takes the lift this wing lacks for a height error and pitches for it.
+    cruise = (t >= 103.0) & (t < 163.0)
+    assert float(np.abs(c["z_error_m"][cruise]).max()) <= 0.5
+
+
 # --- the plan: where the path crosses the corridor's gaps --------------------------------
 
 

@@ -12,14 +12,21 @@
   has taken twice its time).
 - ``wing``: wing-borne under the generator, the angle of attack within ``alpha_limit_deg`` of
   the flight path (below the section's lift peak), the pitch above ``wing_pitch_floor_deg`` and
-  the airspeed above the wing-borne branch's slowest.
+  the airspeed above the wing-borne branch's slowest. Stall protection: where the measured
+  angle of attack (pitch less flight path) exceeds the limit, the pitch's upper bound comes
+  down by the integral of the excess at ``stall_relief_per_s`` (winding back out below it):
+  the attitude loop's moment cancellation is the design wing's, and a wing that stalls
+  earlier pitches up past the command (its lost lift acts behind the CM), into a dive the
+  bound alone would follow down.
 - ``pull_up``: back across a gap. Level, a wing cannot slow below its branch (it would stall,
   and the stalled wing's nose-down moment at those speeds outgrows the elevons many times
   over), so it climbs to where the corridor has no gap (``Crossing.climb_rad``): the pitch
   rises at most at ``crossing_pitch_rate_rad_s`` with the angle of attack at its limit, the
   thrust holding the entry speed until the climb is within ``climb_margin_deg`` of that angle,
   then bleeding it to the thrust-borne branch's speed, where ``vertical`` takes over and closes
-  the height the zoom gained at the hover closing speed.
+  the height the zoom gained at the hover closing speed, sinking no faster than where the
+  aileron keeps ``sink_aileron_fraction`` of its power
+  (:func:`tailsitter.control.attitude.tail_first_sink_limit`: 0.77 m/s for the Pogo).
 - ``landed``: on the ground (no higher than ``touchdown_height_m`` above the start) while the
   path, within ``landing_height_m`` of the ground, is not climbing: standing, nose up, motor
   off, until the path climbs away. Without it the position loop slides the feet and tips the
@@ -52,6 +59,7 @@ class TransitionManeuvers:
     throw_fraction: float = schema.spec(0.8, gt=0.0, le=1.0)
     stall_margin_deg: float = schema.spec(1.5, ge=0.0, lt=10.0)
     alpha_limit_deg: float = schema.spec(9.0, gt=0.0, lt=90.0)
+    stall_relief_per_s: float = schema.spec(3.0, ge=0.0, le=100.0)
     wing_pitch_floor_deg: float = schema.spec(-10.0, ge=-90.0, le=0.0)
     tilt_limit_deg: float = schema.spec(15.0, gt=0.0, lt=90.0)
     branch_pitch_margin_deg: float = schema.spec(2.0, ge=0.0, lt=30.0)
@@ -59,6 +67,7 @@ class TransitionManeuvers:
     pull_up_speed_ratio: float = schema.spec(1.5, ge=1.0, le=3.0)
     wing_speed_ratio: float = schema.spec(1.15, ge=1.0, le=3.0)
     hover_closing_speed_m_s: float = schema.spec(1.0, gt=0.0)
+    sink_aileron_fraction: float = schema.spec(0.5, gt=0.0, lt=1.0)
     touchdown_height_m: float = schema.spec(0.05, ge=0.0)
     landing_height_m: float = schema.spec(2.0, ge=0.0)
 

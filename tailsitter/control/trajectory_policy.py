@@ -27,6 +27,7 @@ from tailsitter.control.attitude import (
     ControlPower,
     cancel_moments,
     mix_elevons,
+    tail_first_sink_limit,
 )
 from tailsitter.control.regimes import MODES, RegimeMachine, TransitionManeuvers
 from tailsitter.control.trajectory import (
@@ -34,6 +35,7 @@ from tailsitter.control.trajectory import (
     TrajectoryGains,
     ab_terms,
     angle_of_attack,
+    closing_bounds,
     consistent_command,
     desired_quaternion,
     strip_command,
@@ -139,6 +141,14 @@ class TrajectoryController:
             closing_speed_limit_m_s=min(
                 nose_up.closing_speed_limit_m_s, self.transitions.hover_closing_speed_m_s
             ),
+            sink_speed_limit_m_s=(
+                nose_up.sink_speed_limit_m_s
+                if aero is None
+                else min(
+                    nose_up.sink_speed_limit_m_s,
+                    tail_first_sink_limit(aero, params.weight_n, self.transitions.sink_aileron_fraction),
+                )
+            ),
         )
         self.pitch_rate_limit_rad_s = pitch_rate_limit_rad_s
         self.gain_scale_limits = gain_scale_limits
@@ -217,6 +227,7 @@ class TrajectoryController:
         self._entry_speed = 0.0  # the airspeed the present dash started at
         self._bleeding = False  # a pull-up has reached its climb and is bleeding its speed
         self._last_step = 0.0
+        self._stall_relief = 0.0  # wing-borne: how far the pitch bound is lowered, rad
         self._thrust = self.model.mass_kg * self.model.gravity_m_s2
         self._integrated_mode = self.regimes.mode  # the regime the attitude integral belongs to
         self._error_integral = (0.0, 0.0)  # nose up: the integral of (x, z) - reference, m s
@@ -295,7 +306,7 @@ class TrajectoryController:
             channel_scales=scales,
             feedforward_rad=feedforward,
             desired_rates_rad_s=(0.0, pitch_rate, 0.0),
-            integrate=self.aero is None or mode == "wing",
+            integrate=self.aero is None or mode in ("wing", "pull_up"),
         )
         left, right = mix_elevons(out.delta_a_rad, out.delta_e_rad, self._limit)
         rudder = out.delta_r_rad
@@ -349,7 +360,8 @@ class TrajectoryController:
         x_dot, z_dot = velocity
         speed = math.hypot(x_dot, z_dot)
         gamma = math.atan2(z_dot, x_dot)
-        known = self._nose_up_integral(position, reference)
+        known = self._nose_up_integral(position, velocity, reference)
+        relief = self._update_stall_relief(pitch - gamma)
         # The attitude loop's inputs: the moments to cancel and the control power at the state.
         cancel = cancel_moments(self._params, aero, state, self._power, scale_limits=self.gain_scale_limits)
         consistent = True
@@ -378,7 +390,10 @@ class TrajectoryController:
             steady = self.branches.steady(crossing.climb_rad, speed) if self._bleeding else None
             # Bleeding, that steady flight's angle of attack on the flight path there is, and never
             # less than its pitch (as the speed goes, the path arcs over; the nose must not).
-            target = gamma + ts.alpha_limit_rad if steady is None else max(gamma + steady[0], steady[1])
+            if steady is None:
+                target = gamma + ts.alpha_limit_rad - relief
+            else:
+                target = max(gamma + steady[0], steady[1])
             target = min(target, HOVER_PITCH_RAD)
             pitch_root = min(max(target, self._pitch_out - rate), self._pitch_out + rate)
             fx, fz, trim, moment = trimmed_loads(aero, pitch_root, x_dot, z_dot, self._thrust, self._limit)
@@ -389,10 +404,8 @@ class TrajectoryController:
         else:
             wing = mode == "wing"
             if wing:
-                bounds = (
-                    max(gamma - ts.alpha_limit_rad, ts.wing_pitch_floor_rad),
-                    gamma + ts.alpha_limit_rad,
-                )
+                low = max(gamma - ts.alpha_limit_rad, ts.wing_pitch_floor_rad)
+                bounds = (low, max(gamma + ts.alpha_limit_rad - relief, low))
                 here = self.branches.at(gamma)
                 slowest = here.wing_speed_m_s * ts.wing_speed_ratio if here is not None else 0.0
                 floor = self.gains.kd_per_s * (slowest - speed)  # a first-order speed floor
@@ -439,6 +452,7 @@ class TrajectoryController:
             "elevator_trim_rad": trim,
             "pitching_moment_n_m": moment,
             "consistent": float(consistent),
+            "stall_relief_rad": self._stall_relief,
             "elevator_feedforward_rad": feedforward[1],
             "effectiveness_a": b[0],
             "effectiveness_e": b[1],
@@ -446,17 +460,38 @@ class TrajectoryController:
         }
         return pitch_root, thrust_cmd, scales, feedforward, extra
 
-    def _nose_up_integral(self, position: tuple[float, float], reference: PathSample) -> tuple[float, float]:
+    def _update_stall_relief(self, alpha_rad: float) -> float:
+        """The stall protection's lowering of the wing-borne pitch bound, rad (regimes.py):
+        the integral of the measured angle of attack past ``alpha_limit_deg``, at
+        ``stall_relief_per_s``, between 0 and that limit; wing-borne and pulling up only."""
+        ts = self.transitions
+        if self.regimes.mode not in ("wing", "pull_up"):
+            self._stall_relief = 0.0
+        else:
+            excess = alpha_rad - ts.alpha_limit_rad
+            relief = self._stall_relief + ts.stall_relief_per_s * excess / self._rate_hz
+            self._stall_relief = min(max(relief, 0.0), ts.alpha_limit_rad)
+        return self._stall_relief
+
+    def _nose_up_integral(
+        self, position: tuple[float, float], velocity: tuple[float, float], reference: PathSample
+    ) -> tuple[float, float]:
         """The nose-up position loop's integral action as a force, N (``hover_gains.ki_per_s3``).
 
         Integrates the error to the reference at the control period, nose up only (reset in
         every other regime, like the attitude integral: one regime's bias is not another's),
         each axis's acceleration capped at :data:`INTEGRAL_LIMIT_M_S2`. Anti-windup as the
         altitude PID's: nothing is integrated while the last command could not do what was
-        asked (thrust clamped at 0 or T_max, or no consistent pitch within the bounds), nor on
-        an axis whose position term is clipped to the closing speed (the error is then being
-        closed as fast as allowed). The force ``m ki E`` goes to :func:`strip_command` as
-        known, so that thrust and pitch make it up.
+        asked (thrust clamped at 0 or T_max, or no consistent pitch within the bounds). On an
+        axis whose position term is clipped (:func:`closing_bounds`) the error is being closed
+        as fast as allowed, so the position error itself is not integrated but the closing
+        speed's error is, as the position error a loop in its linear range would have for it,
+        ``(e' + clip) kd / kp``:
+        zero when the error closes at the allowed speed, and what takes up a thrust-to-weight
+        error that would otherwise hold the vehicle short of that speed for the whole closure
+        (a plant 10% lighter, at the 0.77 m/s sink limit, would sink at 0.17 m/s: slower than
+        a 0.4 m/s descent). The force ``m ki E`` goes to :func:`strip_command` as known, so
+        that thrust and pitch make it up.
         """
         gains = self.hover_gains
         ki = gains.ki_per_s3
@@ -467,12 +502,18 @@ class TrajectoryController:
         if self._achieved:
             cap = INTEGRAL_LIMIT_M_S2 / ki
             dt = 1.0 / self._rate_hz
-            closing = gains.closing_speed_limit_m_s * gains.kd_per_s / gains.kp_per_s2  # clip's error, m
+            k = gains.kp_per_s2 / gains.kd_per_s
             (x, z), (xd, zd) = position, reference.position_m
-            if abs(x - xd) < closing:
-                ix = min(max(ix + (x - xd) * dt, -cap), cap)
-            if abs(z - zd) < closing:
-                iz = min(max(iz + (z - zd) * dt, -cap), cap)
+            (x_dot, z_dot), (xd_dot, zd_dot) = velocity, reference.velocity_m_s
+            closing = gains.closing_speed_limit_m_s
+            bounds = ((-closing, closing), closing_bounds(gains, zd_dot))
+            errors = ((x - xd, x_dot - xd_dot), (z - zd, z_dot - zd_dot))
+            integrals = []
+            for e_int, (e, e_dot), (low, high) in zip((ix, iz), errors, bounds, strict=True):
+                clip = min(max(k * e, low), high)
+                linear = e if clip == k * e else (e_dot + clip) / k
+                integrals.append(min(max(e_int + linear * dt, -cap), cap))
+            ix, iz = integrals
         self._error_integral = (ix, iz)
         m = self.model.mass_kg
         return (m * ki * ix, m * ki * iz)
