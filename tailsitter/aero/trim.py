@@ -28,6 +28,7 @@ from collections.abc import Callable
 
 from tailsitter.aero.segments import SegmentModel, segment_wrench
 from tailsitter.params import VehicleParams
+from tailsitter.roots import illinois_step
 
 ALPHA_GRID_RAD = (math.radians(-20.0), math.radians(120.0), math.radians(1.5))  # from, to, step
 ELEVATOR_STEP_RAD = 0.01  # the loads are affine in the deflection: any step gives the slope
@@ -114,16 +115,7 @@ def _refine(residual: Callable[[float], float], a: float, fa: float, b: float, f
         fc = residual(c)
         if fc == 0.0:
             return c
-        if (fc > 0.0) == (fb > 0.0):
-            b, fb = c, fc
-            if side == -1:
-                fa *= 0.5
-            side = -1
-        else:
-            a, fa = c, fc
-            if side == 1:
-                fb *= 0.5
-            side = 1
+        a, fa, b, fb, side = illinois_step(a, fa, b, fb, side, c, fc)
         if abs(b - a) <= ALPHA_TOLERANCE_RAD:
             break
     return c

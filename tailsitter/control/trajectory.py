@@ -46,6 +46,7 @@ from tailsitter.aero.sections import SectionCurves
 from tailsitter.aero.segments import SegmentModel, segment_wrench
 from tailsitter.params import VehicleParams
 from tailsitter.paths import PathSample
+from tailsitter.roots import illinois_step
 
 
 @dataclasses.dataclass(frozen=True)
@@ -504,16 +505,7 @@ def _pitch_root(
         root = c
         if abs(fc) <= STRIP_ROOT_TOLERANCE_N:
             break
-        if (fc > 0.0) == (fb > 0.0):  # Illinois: halve the end that stays twice
-            b, fb = c, fc
-            if side == -1:
-                fa *= 0.5
-            side = -1
-        else:
-            a, fa = c, fc
-            if side == 1:
-                fb *= 0.5
-            side = 1
+        a, fa, b, fb, side = illinois_step(a, fa, b, fb, side, c, fc)
     return root, carried, True
 
 
