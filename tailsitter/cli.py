@@ -1,6 +1,6 @@
 """The ``tailsitter`` command.
 
-    tailsitter run [SCENARIO] [--out DIR] [--set key=value ...] [--seed N] [--no-plot]
+    tailsitter run [SCENARIO] [--out DIR] [--overwrite] [--set key=value ...] [--seed N] [--no-plot]
     tailsitter list
     tailsitter check FILE
     tailsitter replay RUN [--web]
@@ -8,28 +8,28 @@
     tailsitter sections [--out FILE.png]
     tailsitter corridor [NAME|FILE] [--out FILE.png] [--flight-paths DEG,...] [--reynolds RE]
 
-Exit status: 0 ok, 1 the flight crashed or diverged, 2 bad input, 130 interrupted. Bad input
-is one line on stderr naming the file, the key and what was expected; never a traceback.
+Exit status: 0 ok, 1 the flight crashed or diverged, 2 bad input, 3 an output could not be
+written (full disk, folder gone; the others are), 130 interrupted. Bad input is one line on
+stderr naming the file, the key and what was expected; never a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import datetime
-import signal
+import os
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from types import FrameType
 from typing import TextIO
 
 from tailsitter.errors import InputError
 
 BAD_INPUT = 2
 INTERRUPTED = 130
+BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a writer whose reader left
 
 
 class _ArgumentParser(argparse.ArgumentParser):
@@ -65,20 +65,6 @@ class Progress:
             self._stream.flush()
 
 
-@contextlib.contextmanager
-def _sigterm_interrupts() -> Iterator[None]:
-    """SIGTERM stops a run like Ctrl-C does (so its outputs are written), then is restored."""
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def _default_out(name: str) -> Path:
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
     out = Path("runs") / f"{name}-{stamp}"
@@ -90,14 +76,15 @@ def _default_out(name: str) -> Path:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from tailsitter.runner import EXIT_CODES, run
+    from tailsitter.runner import EXIT_CODES, OUTPUT_FAILED, run
     from tailsitter.scenario import DEFAULT_SCENARIO, load_scenario
 
     scenario = load_scenario(args.scenario or DEFAULT_SCENARIO, args.set, args.seed)
     out = Path(args.out) if args.out else _default_out(scenario.name)
     progress = Progress(scenario.name, sys.stderr)
-    with _sigterm_interrupts():
-        result = run(scenario, out, plot=False if args.no_plot else None, progress=progress)
+    result = run(  # it stops the flight on Ctrl-C or SIGTERM and still writes the outputs
+        scenario, out, plot=False if args.no_plot else None, progress=progress, overwrite=args.overwrite
+    )
     progress.done()
     s = result.summary
     tracking = s["tracking"]
@@ -111,6 +98,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"{scenario.name}: {result.status}, {result.message}; {s['simulated_time_s']:.1f} s simulated "
         f"in {s['wall_time_s']:.1f} s ({s['real_time_factor']:.0f}x real time){metric}; outputs in {out}"
     )
+    if result.output_errors:
+        more = len(result.output_errors) - 1
+        print(
+            f"tailsitter: {result.output_errors[0]}" + (f" (and {more} more)" if more else ""),
+            file=sys.stderr,
+        )
+        return OUTPUT_FAILED
     return EXIT_CODES[result.status]
 
 
@@ -169,30 +163,40 @@ def _cmd_vehicle(args: argparse.Namespace) -> int:
     from tailsitter.params import load_vehicle
     from tailsitter.vehicle_report import describe
 
+    export = _output_file(args.export, "--export", (".xml",)) if args.export else None
     params = load_vehicle(args.vehicle)
     print(describe(params))
-    if args.export:
+    if export is not None:
         from tailsitter.plant.model import build_spec
 
-        Path(args.export).write_text(build_spec(params).to_xml(), encoding="utf-8")
-        print(f"compiled MJCF written to {args.export}")
+        try:
+            export.write_text(build_spec(params).to_xml(), encoding="utf-8")
+        except OSError as error:
+            raise InputError("--export", None, f"{args.export!r}: cannot write ({error.strerror})") from None
+        print(f"compiled MJCF written to {export}")
     return 0
 
 
-def _figure_file(name: str, flag: str) -> Path:
-    """A figure's output path, checked before any work: a format matplotlib writes, in a folder
-    that exists."""
-    from matplotlib.figure import Figure
-
+def _output_file(name: str, flag: str, suffixes: Sequence[str]) -> Path:
+    """An output file's path, checked before any work: one of ``suffixes``, in a folder that
+    exists, not a folder itself."""
     path = Path(name)
-    kinds = Figure().canvas.get_supported_filetypes()
-    if path.suffix.lstrip(".").lower() not in kinds:
-        raise InputError(
-            flag, None, f"{name!r}: expected a file ending in one of .{', .'.join(sorted(kinds))}"
-        )
+    if path.suffix.lower() not in suffixes:
+        endings = ", ".join(sorted(suffixes))
+        raise InputError(flag, None, f"{name!r}: expected a file ending in one of {endings}")
     if not path.parent.is_dir():
         raise InputError(flag, None, f"{name!r}: the folder {str(path.parent)!r} does not exist")
+    if path.is_dir():
+        raise InputError(flag, None, f"{name!r} is a folder: expected a file")
     return path
+
+
+def _figure_file(name: str, flag: str) -> Path:
+    """A figure's output path: a format matplotlib writes (:func:`_output_file`)."""
+    from matplotlib.figure import Figure
+
+    kinds = Figure().canvas.get_supported_filetypes()
+    return _output_file(name, flag, tuple(f".{kind}" for kind in kinds))
 
 
 def _cmd_sections(args: argparse.Namespace) -> int:
@@ -247,8 +251,18 @@ def _cmd_corridor(args: argparse.Namespace) -> int:
     return 0
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("tailsitter")
+    except PackageNotFoundError:  # a source tree that is not installed
+        return "unknown"
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _ArgumentParser(prog="tailsitter", description="MuJoCo sandbox for miniature tailsitter UAVs.")
+    parser.add_argument("--version", action="version", version=f"tailsitter {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_ArgumentParser)
 
     run = sub.add_parser("run", help="fly a scenario and write its recording, CSV, summary and figure")
@@ -265,6 +279,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--seed", type=int, help="override simulation.seed")
     run.add_argument("--no-plot", action="store_true", help="skip the PNG figure")
+    run.add_argument(
+        "--overwrite", action="store_true", help="replace an earlier run's outputs in --out (else refused)"
+    )
     run.set_defaults(handler=_cmd_run)
 
     sub.add_parser("list", help="the built-in scenarios").set_defaults(handler=_cmd_list)
@@ -303,16 +320,27 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    if not (sys.argv[1:] if argv is None else argv):
+        parser.print_help(sys.stderr)  # the commands, not just "the following arguments are required"
+        return BAD_INPUT
+    args = parser.parse_args(argv)
     handler: Callable[[argparse.Namespace], int] = args.handler
     try:
-        return handler(args)
+        code = handler(args)
+        sys.stdout.flush()  # here, so that a reader gone away is caught below, not at exit
+        return code
     except InputError as error:
         print(f"tailsitter: {error}", file=sys.stderr)
         return BAD_INPUT
     except KeyboardInterrupt:
         print("tailsitter: interrupted", file=sys.stderr)
         return INTERRUPTED
+    except BrokenPipeError:
+        # The reader went away (`tailsitter vehicle | head`): stop quietly, as a pipe's writer
+        # killed by SIGPIPE would; stdout is pointed at devnull so its final flush is silent.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return BROKEN_PIPE
 
 
 if __name__ == "__main__":

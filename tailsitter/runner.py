@@ -8,13 +8,20 @@ change the run.
 
 :func:`run` flies a scenario and leaves its outputs in a folder whatever happens: a
 flight that crashes or diverges, or a Ctrl-C, stops the loop, and everything up to that
-moment is written (recording, CSV, summary, figure) with the status set.
+moment is written (recording, CSV, summary, figure) with the status set. The folder is the
+run's own (:mod:`tailsitter.recording.run_folder`): claimed before flying, each file renamed
+into place when complete, the summary written last and listing only those. SIGTERM stops the
+flight as Ctrl-C does, and any signal after that waits for the outputs. An output that cannot
+be written (full disk, folder gone) is reported in :attr:`RunResult.output_errors`, the
+others still written.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import signal
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -34,6 +41,7 @@ from tailsitter.plant.model import build_model
 from tailsitter.plant.simulator import DivergenceError, Simulator
 from tailsitter.recording import figure, panels, summary
 from tailsitter.recording.log import FlightLog
+from tailsitter.recording.run_folder import OutputError, RunFolder
 from tailsitter.scenario import Scenario
 from tailsitter.state import VehicleState
 
@@ -152,9 +160,11 @@ class RunResult:
     columns: dict[str, np.ndarray]  # every recorded signal, one row per recorded tick
     out_dir: Path | None
     log: FlightLog | None = None  # the MuJoCo flight's log (None for the point-mass model)
+    output_errors: tuple[str, ...] = ()  # one line per output that could not be written
 
 
 EXIT_CODES: dict[Status, int] = {"ok": 0, "crashed": 1, "diverged": 1, "interrupted": 130}
+OUTPUT_FAILED = 3  # exit status when an output could not be written, whatever the flight did
 PROGRESS_EVERY_S = 0.5  # simulated seconds between progress calls of the point-mass model
 
 
@@ -210,21 +220,48 @@ def run(
     csv: bool | None = None,
     plot: bool | None = None,
     progress: Callable[[float, float], None] | None = None,
+    overwrite: bool = False,
 ) -> RunResult:
-    """Fly a scenario; write its outputs into ``out_dir`` (None: write nothing)."""
+    """Fly a scenario; write its outputs into ``out_dir`` (None: write nothing).
+
+    ``out_dir`` must be new or empty unless ``overwrite`` (which removes an earlier run's
+    outputs from it); a path that cannot be a run's folder is an :class:`InputError`, raised
+    before flying.
+    """
     params = scenario.vehicle_params()
-    want_rerun = out_dir is not None and (scenario.record.rerun if rerun is None else rerun)
+    folder = RunFolder.claim(out_dir, overwrite=overwrite) if out_dir is not None else None
+    try:
+        with _Interrupts() as interrupts:
+            return _run_in(scenario, params, folder, rerun, csv, plot, progress, interrupts)
+    finally:
+        if folder is not None:
+            folder.release()
+
+
+def _run_in(
+    scenario: Scenario,
+    params: VehicleParams,
+    folder: RunFolder | None,
+    rerun: bool | None,
+    csv: bool | None,
+    plot: bool | None,
+    progress: Callable[[float, float], None] | None,
+    interrupts: _Interrupts,
+) -> RunResult:
+    rrd = folder.partial("recording.rrd") if folder is not None else None
+    if rrd is not None and not (scenario.record.rerun if rerun is None else rerun):
+        rrd = None
     if scenario.simulation.plant == "longitudinal":
         flown = _fly_longitudinal(scenario, params, progress)
+        interrupts.flight_ended()
         model = build_model(params, scenario.simulation.timestep_s)[0]  # for the 3D geometry
         origin = (0.0, 0.0, -Simulator.standing_height(params))
-        writer = _writer(scenario, out_dir, model, origin) if want_rerun else None
+        writer = _writer(scenario, rrd, model, origin) if rrd is not None else None
         if writer is not None:
             _send_all(writer, flown.columns)
     else:
-        flown, writer = _fly_mujoco(scenario, params, out_dir if want_rerun else None, progress)
-    if writer is not None:
-        writer.close()
+        flown, writer = _fly_mujoco(scenario, params, rrd, progress)
+    interrupts.flight_ended()
     result: dict[str, Any] = {
         "scenario": scenario.name,
         "source": scenario.source,
@@ -242,24 +279,82 @@ def run(
         "real_time_factor": flown.simulated_s / flown.wall_s if flown.wall_s > 0 else math.inf,
         "tracking": summary.tracking_metrics(flown.columns, _segments(scenario)),
     }
-    if out_dir is not None:
-        result["outputs"] = _write_outputs(scenario, out_dir, flown, csv, plot, writer is not None)
-        summary.write_summary(out_dir / "summary.json", result)
-    return RunResult(flown.status, flown.message, result, flown.columns, out_dir, flown.log)
+    errors: list[str] = []
+    if writer is not None:
+        assert folder is not None
+        _write(folder, "recording.rrd", lambda _: writer.close(), errors)
+    if folder is not None:
+        _write_outputs(scenario, folder, flown, csv, plot, errors)
+        result["outputs"] = {_OUTPUT_KEYS[name]: name for name in folder.completed}
+        if errors:
+            result["output_errors"] = errors
+        _write(folder, "summary.json", lambda path: summary.write_summary(path, result), errors)
+    out = folder.path if folder is not None else None
+    return RunResult(flown.status, flown.message, result, flown.columns, out, flown.log, tuple(errors))
+
+
+_OUTPUT_KEYS = {
+    "recording.rrd": "rerun",
+    "timeseries.csv": "csv",
+    "figure.png": "figure",
+    "figure_thrust_detail.png": "figure_thrust_detail",
+}
+
+
+class _Interrupts:
+    """Ctrl-C and SIGTERM during a run: the first stops the flight (``KeyboardInterrupt`` in
+    the loop, which keeps what was flown); any after it, or after the flight has ended, is
+    ignored until the outputs are written (a second Ctrl-C used to leave the folder without
+    its summary). Installed in the main thread only (elsewhere Python delivers no signals),
+    the previous handlers restored on exit."""
+
+    def __init__(self) -> None:
+        self._armed = True
+        self._previous: dict[int, Any] = {}
+
+    def __enter__(self) -> _Interrupts:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {s: signal.signal(s, self._handle) for s in (signal.SIGINT, signal.SIGTERM)}
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for s, handler in self._previous.items():
+            signal.signal(s, handler)
+
+    def _handle(self, signum: int, frame: object) -> None:
+        if self._armed:
+            self._armed = False
+            raise KeyboardInterrupt
+
+    def flight_ended(self) -> None:
+        self._armed = False
+
+
+def _write(folder: RunFolder, name: str, write: Callable[[Path], object], errors: list[str]) -> None:
+    """Write ``name`` under its temporary name and rename it into place; a failure is one
+    line in ``errors`` and leaves no part of it."""
+    try:
+        write(folder.partial(name))
+        folder.commit(name)
+    except OutputError as error:
+        folder.discard(name)
+        errors.append(str(error))
+    except OSError as error:
+        folder.discard(name)
+        errors.append(f"{folder.path / name}: not written ({error.strerror or error})")
 
 
 def _writer(
     scenario: Scenario,
-    out_dir: Path | None,
+    path: Path,
     model: Any,
     origin: tuple[float, float, float],
     load_arrows: tuple[Any, ...] = (),
 ) -> Any:
     from tailsitter.recording.rerun_writer import RerunWriter
 
-    assert out_dir is not None
     return RerunWriter(
-        out_dir / "recording.rrd",
+        path,
         application_id="tailsitter",
         recording_id=f"{scenario.name}-seed{scenario.simulation.seed}",
         model=model,
@@ -278,7 +373,7 @@ def _send_all(writer: Any, columns: dict[str, np.ndarray]) -> None:
 def _fly_mujoco(
     scenario: Scenario,
     params: VehicleParams,
-    out_dir: Path | None,
+    rrd: Path | None,
     progress: Callable[[float, float], None] | None,
 ) -> tuple[_Flown, Any]:
     """The 6-DOF flight: the loop of :func:`fly` with the safety monitor and block writes."""
@@ -297,8 +392,8 @@ def _fly_mujoco(
     log = FlightLog(ticks // every + 1, params.propeller.max_speed_rad_s, _names(sim, policy))
     start_ned = tuple(float(v) for v in sim.state().position_ned_m)
     writer = (
-        _writer(scenario, out_dir, sim.model, start_ned, sim.load_arrows())  # type: ignore[arg-type]
-        if out_dir is not None
+        _writer(scenario, rrd, sim.model, start_ned, sim.load_arrows())  # type: ignore[arg-type]
+        if rrd is not None
         else None
     )
     safety = SafetyMonitor(sim)
@@ -412,35 +507,45 @@ def point_mass_columns(
 
 
 def _write_outputs(
-    scenario: Scenario, out_dir: Path, flown: _Flown, csv: bool | None, plot: bool | None, rrd: bool
-) -> dict[str, str]:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    outputs: dict[str, str] = {}
-    if rrd:
-        outputs["rerun"] = "recording.rrd"
+    scenario: Scenario,
+    folder: RunFolder,
+    flown: _Flown,
+    csv: bool | None,
+    plot: bool | None,
+    errors: list[str],
+) -> None:
+    """The CSV and the figures, each through :func:`_write` (the summary comes last, in run)."""
     columns = flown.columns
     if scenario.record.csv if csv is None else csv:
         names = tuple(columns)
-        summary.write_csv(out_dir / "timeseries.csv", names, np.column_stack([columns[n] for n in names]))
-        outputs["csv"] = "timeseries.csv"
-    if scenario.record.plot if plot is None else plot:
-        subtitle = f"{scenario.name}: {flown.status}, {flown.message}"
-        if scenario.controller.kind == "trajectory":
-            from tailsitter.figures.transition import plot_thrust_detail, plot_transition
+        table = np.column_stack([columns[n] for n in names])
+        _write(folder, "timeseries.csv", lambda path: summary.write_csv(path, names, table), errors)
+    if not (scenario.record.plot if plot is None else plot):
+        return
+    subtitle = f"{scenario.name}: {flown.status}, {flown.message}"
+    if scenario.controller.kind == "trajectory":
+        from tailsitter.figures.transition import plot_thrust_detail, plot_transition
 
-            series = TransitionSeries(
-                columns["time_s"], columns["pitch_rad"], columns["thrust_n"], columns["x_m"],
-                columns["x_cmd_m"], columns["z_m"], columns["z_cmd_m"],
-            )  # fmt: skip
-            title = f"Knoebel et al. (2006) Figs. 7-8 reproduced: {subtitle}"
-            plot_transition(out_dir / "figure.png", series, title=title)
-            windows = figure8_windows(scenario.reference.path())
-            plot_thrust_detail(out_dir / "figure_thrust_detail.png", series, windows, title=title)
-            outputs["figure_thrust_detail"] = "figure_thrust_detail.png"
-        else:
-            figure.plot_layout(out_dir / "figure.png", _layout(scenario), columns, subtitle)
-        outputs["figure"] = "figure.png"
-    return outputs
+        series = TransitionSeries(
+            columns["time_s"], columns["pitch_rad"], columns["thrust_n"], columns["x_m"],
+            columns["x_cmd_m"], columns["z_m"], columns["z_cmd_m"],
+        )  # fmt: skip
+        title = f"Knoebel et al. (2006) Figs. 7-8 reproduced: {subtitle}"
+        windows = figure8_windows(scenario.reference.path())
+        _write(folder, "figure.png", lambda path: plot_transition(path, series, title=title), errors)
+        _write(
+            folder,
+            "figure_thrust_detail.png",
+            lambda path: plot_thrust_detail(path, series, windows, title=title),
+            errors,
+        )
+    else:
+        _write(
+            folder,
+            "figure.png",
+            lambda path: figure.plot_layout(path, _layout(scenario), columns, subtitle),
+            errors,
+        )
 
 
 def _rows(log: FlightLog, start: int) -> dict[str, np.ndarray]:

@@ -533,6 +533,8 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None, seed: in
         from_set = overrides and any(o.split("=", 1)[0].strip() == error.key for o in overrides)
         if from_set:
             raise InputError("--set", error.key, error.message) from None
+        if seed is not None and error.key == "simulation.seed":
+            raise InputError("--seed", None, error.message) from None
         line = schema.locate(path.read_text(encoding="utf-8"), error.key)
         raise InputError(str(path), error.key, error.message, line) from None
     scenario.plant_params()

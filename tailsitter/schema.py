@@ -228,8 +228,14 @@ def read_toml(path: Path) -> dict[str, Any]:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputError(str(path), None, "no such file") from None
+    except IsADirectoryError:
+        raise InputError(str(path), None, "is a folder, expected a TOML file") from None
     except OSError as error:
         raise InputError(str(path), None, f"cannot read: {error.strerror}") from None
+    except UnicodeDecodeError as error:
+        raise InputError(
+            str(path), None, f"not UTF-8 text (byte {error.start}): expected a TOML file"
+        ) from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:

@@ -148,7 +148,7 @@ def test_ctrl_c_exits_130_with_the_files_written(tmp_path: Path) -> None:
         cwd=tmp_path,  # the installed package, not a source tree on the path
     )
     deadline = time.monotonic() + 60
-    while not (tmp_path / "recording.rrd").exists() and time.monotonic() < deadline:
+    while not (tmp_path / ".recording.partial.rrd").exists() and time.monotonic() < deadline:
         time.sleep(0.1)
     time.sleep(1.5)  # well into the flight
     proc.send_signal(signal.SIGINT)
@@ -200,3 +200,66 @@ def test_replay_opens_the_recording(
     assert web[web.index("--bind") + 1] == "127.0.0.1"
     assert web[web.index("--web-viewer-port") + 1] == "9200"
     assert "http://127.0.0.1:9200" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "content",
+    [
+        bytes(range(256)),  # random bytes
+        b"\x1f\x8b\x08\x00\x00\x00\x00\x00",  # a gzip header
+        'name = "café"\n'.encode("latin-1"),
+        'name = "x"\n'.encode("utf-16"),
+    ],
+    ids=["bytes", "gzip", "latin-1", "utf-16"],
+)
+def test_a_file_that_is_not_utf8_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], content: bytes
+) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_bytes(content)
+    for command in (["check", str(path)], ["vehicle", str(path)]):
+        assert main(command) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"tailsitter: {path}: not UTF-8 text (byte ")
+        assert err.endswith("): expected a TOML file\n")
+        assert err.count("\n") == 1
+
+
+def test_flags_are_blamed_not_the_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "fig4_hover", "--seed", "-5", "--out", str(tmp_path / "r")]) == 2
+    assert capsys.readouterr().err == "tailsitter: --seed: expected a number >= 0, got -5.0\n"
+    assert not (tmp_path / "r").exists()  # refused before the folder was claimed
+    for export, expected in (
+        (tmp_path / "missing" / "pogo.xml", "does not exist"),
+        (tmp_path / "pogo.txt", "expected a file ending in one of .xml"),
+        (tmp_path, "expected a file ending in one of .xml"),
+    ):
+        assert main(["vehicle", "--export", str(export)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("tailsitter: --export: ")
+        assert expected in err
+        assert err.count("\n") == 1
+
+
+def test_bare_command_prints_the_commands_and_version(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([]) == 2
+    err = capsys.readouterr().err
+    for command in ("run", "list", "check", "replay", "vehicle", "sections", "corridor"):
+        assert command in err
+    with pytest.raises(SystemExit) as stopped:
+        main(["--version"])
+    assert stopped.value.code == 0
+    assert capsys.readouterr().out.startswith("tailsitter ")
+
+
+def test_a_reader_that_goes_away_ends_quietly() -> None:
+    """`tailsitter vehicle | head -0`: the pipe closes before anything is written; no
+    traceback, the shell's status for a writer stopped by SIGPIPE."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tailsitter.cli", "vehicle"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    assert proc.stdout is not None
+    proc.stdout.close()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 141
+    assert err == b""

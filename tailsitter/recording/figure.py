@@ -42,6 +42,5 @@ def plot_layout(
             if row == len(panels) - 1:
                 ax.set_xlabel("time (s)")
     fig.suptitle(f"{layout.title}\n{subtitle}" if subtitle else layout.title, fontsize=11)
-    path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     return path

@@ -74,7 +74,6 @@ class RerunWriter:
         self._layout = layout
         self._loads = load_arrows
         self._rec = rr.RecordingStream(application_id, recording_id=recording_id)
-        path.parent.mkdir(parents=True, exist_ok=True)
         self._rec.save(str(path))
         self._rec.send_blueprint(self._blueprint(rrb))
         self._trail: list[NDArray[np.float64]] = []

@@ -1,0 +1,106 @@
+"""A run's output folder: owned by one run, each file written under a temporary name and
+renamed into place only when complete.
+
+- Claimed before flying (:meth:`RunFolder.claim`): an unusable path (a file, a path under a
+  file, a folder that cannot be created or written) is bad input, found before the flight
+  rather than after it. A folder that already holds files is refused unless ``overwrite``,
+  which removes the earlier run's outputs first (other files are the user's and stay), so
+  that a new summary never sits beside an old run's figures.
+- Held by an advisory lock (``flock`` on :data:`LOCK_NAME`, released by the OS if the process
+  dies), so that a second run into the same folder is refused instead of interleaving its
+  files with the first's.
+- Each output is written to ``.<stem>.partial.<suffix>`` (the suffix kept for the writers that
+  infer the format from it) and renamed (:meth:`RunFolder.commit`):
+  a crash, a full disk or a vanished folder leaves a name either complete or absent, and
+  :attr:`RunFolder.completed` lists only the renamed ones, the summary's ``outputs``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from pathlib import Path
+from typing import IO
+
+from tailsitter.errors import InputError
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: no lock, the rest still holds
+    fcntl = None  # type: ignore[assignment]
+
+LOCK_NAME = ".tailsitter.lock"
+# Every file a run writes; what ``overwrite`` removes.
+OUTPUT_NAMES = ("recording.rrd", "timeseries.csv", "summary.json", "figure.png", "figure_thrust_detail.png")
+
+
+class OutputError(Exception):
+    """An output could not be written (full disk, folder gone, permission): one line."""
+
+
+class RunFolder:
+    """One run's claim on its output folder; use :meth:`claim`, then :meth:`release`."""
+
+    def __init__(self, path: Path, lock: IO[str]):
+        self.path = path
+        self.completed: list[str] = []
+        self._lock: IO[str] | None = lock
+
+    @classmethod
+    def claim(cls, path: Path, *, overwrite: bool = False, flag: str = "--out") -> RunFolder:
+        """Create (if needed), lock and check ``path``; bad input is an :class:`InputError`
+        naming ``flag``."""
+        if path.exists() and not path.is_dir():
+            raise InputError(flag, None, f"{str(path)!r} is a file: expected an output folder")
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+            lock = (path / LOCK_NAME).open("a", encoding="utf-8")
+        except OSError as error:
+            raise InputError(flag, None, f"{str(path)!r}: cannot write there ({error.strerror})") from None
+        if fcntl is not None:
+            try:
+                fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                lock.close()
+                busy = f"{str(path)!r}: another run is writing into this folder"
+                raise InputError(flag, None, busy) from None
+        folder = cls(path, lock)
+        others = sorted(p.name for p in path.iterdir() if p.name != LOCK_NAME)
+        if others and not overwrite:
+            folder.release()
+            found = f"{others[0]}, ..." if len(others) > 1 else others[0]
+            raise InputError(
+                flag, None, f"{str(path)!r} is not empty ({found}): expected a new folder, or --overwrite"
+            )
+        for name in others:
+            if name in OUTPUT_NAMES or ".partial." in name:
+                with contextlib.suppress(FileNotFoundError):
+                    (path / name).unlink()
+        return folder
+
+    def partial(self, name: str) -> Path:
+        """Where ``name`` is written until it is complete."""
+        stem, dot, suffix = name.rpartition(".")
+        return self.path / (f".{stem}.partial.{suffix}" if dot else f".{name}.partial.")
+
+    def commit(self, name: str) -> None:
+        """Rename the complete ``name`` into place and list it; :class:`OutputError` if not."""
+        try:
+            os.replace(self.partial(name), self.path / name)
+        except OSError as error:
+            raise OutputError(f"{self.path / name}: not written ({error.strerror})") from None
+        self.completed.append(name)
+
+    def discard(self, name: str) -> None:
+        """Remove what was written of ``name`` after a failure (nothing if there is none)."""
+        with contextlib.suppress(OSError):
+            self.partial(name).unlink()
+
+    def release(self) -> None:
+        """Remove the lock file and release the lock (the folder then holds outputs only)."""
+        if self._lock is None:
+            return
+        with contextlib.suppress(OSError):
+            (self.path / LOCK_NAME).unlink()
+        self._lock.close()
+        self._lock = None

@@ -1,0 +1,137 @@
+"""A run owns its output folder: never two runs in one, never an old run's files beside a new
+summary, every listed file complete, I/O failures one line (exit 3), a second Ctrl-C harmless."""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import shutil
+import signal
+from pathlib import Path
+
+import pytest
+from rrd import count_rows
+
+from tailsitter.cli import main
+from tailsitter.errors import InputError
+from tailsitter.recording import summary as summary_files
+from tailsitter.recording.run_folder import LOCK_NAME, RunFolder
+from tailsitter.runner import OUTPUT_FAILED, run
+from tailsitter.scenario import Scenario, load_scenario
+
+SHORT = ["simulation.duration_s=1"]
+
+
+def _short() -> Scenario:
+    return load_scenario("attitude_recovery", SHORT)
+
+
+def test_a_run_leaves_outputs_only(tmp_path: Path) -> None:
+    """No lock file and no partial file after a run; the summary lists exactly what is there."""
+    result = run(_short(), tmp_path)
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["figure.png", "recording.rrd", "summary.json", "timeseries.csv"]
+    listed = json.loads((tmp_path / "summary.json").read_text())["outputs"]
+    assert sorted(listed.values()) == ["figure.png", "recording.rrd", "timeseries.csv"]
+    assert result.output_errors == ()
+
+
+def test_a_used_folder_is_refused_unless_overwritten(tmp_path: Path) -> None:
+    run(_short(), tmp_path)
+    with pytest.raises(InputError, match=r"is not empty .*--overwrite"):
+        run(_short(), tmp_path)
+    # Overwritten without a figure: the earlier run's figure is gone, not left beside the
+    # new summary; a file of the user's stays.
+    (tmp_path / "notes.txt").write_text("mine")
+    run(_short(), tmp_path, plot=False, overwrite=True)
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["notes.txt", "recording.rrd", "summary.json", "timeseries.csv"]
+
+
+def test_a_folder_in_use_is_refused(tmp_path: Path) -> None:
+    """flock locks belong to an open file: a second claim, even from this process, fails."""
+    held = RunFolder.claim(tmp_path)
+    try:
+        assert (tmp_path / LOCK_NAME).exists()
+        with pytest.raises(InputError, match="another run is writing into this folder"):
+            run(_short(), tmp_path)
+    finally:
+        held.release()
+    assert not (tmp_path / LOCK_NAME).exists()
+    assert run(_short(), tmp_path).status == "ok"  # released: usable again
+
+
+def test_an_unusable_out_is_bad_input_before_flying(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+
+    def never(t: float, total: float) -> None:
+        raise AssertionError("flew before checking --out")
+
+    for out, expected in ((a_file, "is a file"), (a_file / "below", "cannot write there")):
+        with pytest.raises(InputError, match=expected) as caught:
+            run(_short(), out, progress=never)
+        assert str(caught.value).startswith("--out: ")
+    assert main(["run", "attitude_recovery", "--out", str(a_file)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "Traceback" not in err
+    assert "--out" in err
+
+
+def test_a_failed_output_is_one_line_and_the_others_are_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A full disk while the CSV is written: no CSV (nor any part of it), the rest complete,
+    the summary says what failed and lists only what exists; the command exits 3."""
+
+    def full(path: Path, *args: object) -> None:
+        path.write_text("half a row")
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(summary_files, "write_csv", full)
+    out = tmp_path / "run"
+    code = main(["run", "attitude_recovery", "--out", str(out), "--set", "simulation.duration_s=1"])
+    assert code == OUTPUT_FAILED
+    err = capsys.readouterr().err
+    assert err == f"tailsitter: {out / 'timeseries.csv'}: not written (No space left on device)\n"
+    assert sorted(p.name for p in out.iterdir()) == ["figure.png", "recording.rrd", "summary.json"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert "csv" not in summary["outputs"]
+    assert summary["output_errors"] == [err.removeprefix("tailsitter: ").strip()]
+
+
+def test_a_folder_removed_during_the_run_is_reported(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+
+    def remove(t: float, total: float) -> None:
+        if t >= 0.5 and out.exists():
+            shutil.rmtree(out)
+
+    result = run(_short(), out, progress=remove)
+    assert result.status == "ok"  # the flight itself went well
+    assert result.output_errors
+    assert all("not written" in e for e in result.output_errors)
+    assert not out.exists()  # nothing claims to be there
+
+
+def test_a_second_interrupt_waits_for_the_outputs(tmp_path: Path) -> None:
+    """Two SIGINTs in a row part way through: the first stops the flight, the second is held
+    until the outputs are written; the files are complete and the summary says interrupted."""
+
+    def interrupt_twice(t: float, total: float) -> None:
+        if t >= 0.5:
+            os.kill(os.getpid(), signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGINT)
+
+    before = signal.getsignal(signal.SIGINT)
+    result = run(load_scenario("fig4_hover"), tmp_path, progress=interrupt_twice)
+    assert signal.getsignal(signal.SIGINT) is before  # restored
+    assert result.status == "interrupted"
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    rows = summary["rows"]
+    assert count_rows(str(tmp_path / "recording.rrd"), "/world/vehicle", "Transform3D:translation") == rows
