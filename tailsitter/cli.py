@@ -120,13 +120,21 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
+    from tailsitter.runner import check_flight
     from tailsitter.scenario import load_scenario
 
-    scenario = load_scenario(args.file, args.set)
+    scenario = load_scenario(args.file, args.set, args.seed)
+    check_flight(scenario, Path(args.out) if args.out else None, overwrite=args.overwrite)
+    sim, reference = scenario.simulation, scenario.reference
+    plant = "the point-mass model" if sim.plant == "longitudinal" else f"{sim.aero} aerodynamics"
+    legs = (
+        f"{len(reference.segments)} path segments"
+        if reference.segments
+        else f"{len(reference.waypoints)} waypoints"
+    )
     print(
-        f"{args.file}: ok ({scenario.name}: {scenario.simulation.duration_s:g} s, "
-        f"{scenario.controller.kind} controller, {scenario.simulation.aero} aerodynamics, "
-        f"{len(scenario.reference.waypoints)} waypoints)"
+        f"{args.file}: ok ({scenario.name}: {sim.duration_s:g} s, "
+        f"{scenario.controller.kind} controller, {plant}, {legs}; built, not flown)"
     )
     return 0
 
@@ -286,9 +294,14 @@ def _parser() -> argparse.ArgumentParser:
 
     sub.add_parser("list", help="the built-in scenarios").set_defaults(handler=_cmd_list)
 
-    check = sub.add_parser("check", help="validate a scenario file without running it")
+    check = sub.add_parser(
+        "check", help="build everything a run builds (vehicle, model, policy, --out), without flying"
+    )
     check.add_argument("file")
     check.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    check.add_argument("--seed", type=int, help="override simulation.seed")
+    check.add_argument("--out", help="also check that this output folder is usable")
+    check.add_argument("--overwrite", action="store_true", help="with --out: a used folder is fine")
     check.set_defaults(handler=_cmd_check)
 
     replay = sub.add_parser("replay", help="open a run's recording in the Rerun viewer")

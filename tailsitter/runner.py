@@ -18,12 +18,13 @@ others still written.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import signal
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, Literal
 
@@ -33,6 +34,7 @@ from tailsitter.aero.sections import section_curves
 from tailsitter.control.policy import Policy, substeps
 from tailsitter.control.registry import build_policy, trajectory_gains
 from tailsitter.control.trajectory import PointMass, desired_quaternion
+from tailsitter.errors import InputError
 from tailsitter.frames import ned_to_enu
 from tailsitter.longitudinal import LongitudinalRun, TransitionSeries, simulate_longitudinal
 from tailsitter.params import VehicleParams
@@ -370,6 +372,50 @@ def _send_all(writer: Any, columns: dict[str, np.ndarray]) -> None:
         writer.send({name: values[start : start + BLOCK_ROWS] for name, values in columns.items()})
 
 
+def _build_mujoco(scenario: Scenario, params: VehicleParams) -> tuple[Simulator, Policy]:
+    """The plant (the flown vehicle, under model error) and the policy (designed on
+    ``params``); what cannot be built is an :class:`InputError` (:func:`_building`)."""
+    plant = scenario.plant_params()
+    with _building(scenario):
+        sim = Simulator(
+            plant,
+            timestep_s=scenario.simulation.timestep_s,
+            aero=scenario.simulation.aero,
+            initial=scenario.initial_state(plant),
+            section=section_curves(scenario.simulation.sections, reynolds=scenario.plant_reynolds),
+            wind_ned_m_s=scenario.simulation.wind_ned_m_s,
+        )
+        return sim, build_policy(scenario, params)
+
+
+@contextlib.contextmanager
+def _building(scenario: Scenario) -> Iterator[None]:
+    """A scenario whose values each pass validation can still describe a flight that cannot be
+    built: surfaces outside the slipstream, gains whose signs disagree with the plant, a model
+    MuJoCo refuses. Those raise ValueError (FieldError is one) where they are found; here
+    they become one line naming the scenario."""
+    try:
+        yield
+    except ValueError as error:
+        raise InputError(scenario.source, None, f"cannot build this flight: {error}") from None
+
+
+def check_flight(scenario: Scenario, out_dir: Path | None = None, *, overwrite: bool = False) -> None:
+    """Everything :func:`run` builds before flying (the vehicle, the compiled model, the
+    policy, the output folder's usability), without flying or writing: ``tailsitter check``.
+    Bad input is an :class:`InputError`."""
+    params = scenario.vehicle_params()
+    if out_dir is not None:
+        RunFolder.check(out_dir, overwrite=overwrite)
+    if scenario.simulation.plant == "longitudinal":
+        with _building(scenario):
+            build_model(params, scenario.simulation.timestep_s)
+            PointMass.from_vehicle(params, section_curves(scenario.simulation.sections))
+            trajectory_gains(scenario)
+    else:
+        _build_mujoco(scenario, params)
+
+
 def _fly_mujoco(
     scenario: Scenario,
     params: VehicleParams,
@@ -377,16 +423,7 @@ def _fly_mujoco(
     progress: Callable[[float, float], None] | None,
 ) -> tuple[_Flown, Any]:
     """The 6-DOF flight: the loop of :func:`fly` with the safety monitor and block writes."""
-    plant = scenario.plant_params()  # the flown vehicle (model error), the policy's is params
-    sim = Simulator(
-        plant,
-        timestep_s=scenario.simulation.timestep_s,
-        aero=scenario.simulation.aero,
-        initial=scenario.initial_state(plant),
-        section=section_curves(scenario.simulation.sections, reynolds=scenario.plant_reynolds),
-        wind_ned_m_s=scenario.simulation.wind_ned_m_s,
-    )
-    policy = build_policy(scenario, params)
+    sim, policy = _build_mujoco(scenario, params)
     every = scenario.record_every
     ticks = round(scenario.simulation.duration_s * policy.rate_hz)
     log = FlightLog(ticks // every + 1, params.propeller.max_speed_rad_s, _names(sim, policy))

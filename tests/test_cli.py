@@ -263,3 +263,46 @@ def test_a_reader_that_goes_away_ends_quietly() -> None:
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 141
     assert err == b""
+
+
+@pytest.mark.parametrize(
+    ("scenario", "sets", "expected"),
+    [
+        ("fig4_hover", ["vehicle.overrides.elevons.inner_m=0.2"], "elevons lie outside the slipstream"),
+        ("fig7_transition_6dof", ["vehicle.overrides.rudder.inner_m=0.2"], "rudder must span the slipstream"),
+        (
+            "fig4_hover",
+            ["controller.attitude.k1=[-5, -5, -5]", "controller.attitude.k2=[1, 1, 1]"],
+            "the aileron gain must be negative",
+        ),
+        ("fig4_hover", ["vehicle.overrides.mass.inertia_kg_m2=[0.001, 0.001, 0.1]"], "Ixx + Iyy >= Izz"),
+    ],
+    ids=["elevons", "rudder", "gain-signs", "inertia"],
+)
+def test_check_rejects_what_run_rejects(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], scenario: str, sets: list[str], expected: str
+) -> None:
+    """Values that each validate but make a flight that cannot be built: `check` builds it
+    and says so in one line, as `run` does before it creates its folder."""
+    flags = [arg for s in sets for arg in ("--set", s)]
+    out = tmp_path / "run"
+    for command in (["check", scenario, *flags], ["run", scenario, *flags, "--out", str(out)]):
+        assert main(command) == 2, command
+        err = capsys.readouterr().err
+        assert expected in err
+        assert err.count("\n") == 1
+        assert "Traceback" not in err
+    assert not out.exists()  # bad input leaves no folder behind
+
+
+def test_check_checks_the_output_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "used").mkdir()
+    (tmp_path / "used" / "summary.json").write_text("{}")
+    (tmp_path / "file").write_text("x")
+    assert main(["check", "fig4_hover", "--out", str(tmp_path / "used")]) == 2
+    assert "is not empty" in capsys.readouterr().err
+    assert main(["check", "fig4_hover", "--out", str(tmp_path / "used"), "--overwrite"]) == 0
+    assert main(["check", "fig4_hover", "--out", str(tmp_path / "file" / "run")]) == 2
+    assert "cannot write there" in capsys.readouterr().err
+    assert main(["check", "fig4_hover", "--out", str(tmp_path / "new" / "run")]) == 0
+    assert not (tmp_path / "new").exists()  # check creates nothing

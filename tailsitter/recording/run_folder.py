@@ -41,10 +41,30 @@ class OutputError(Exception):
 class RunFolder:
     """One run's claim on its output folder; use :meth:`claim`, then :meth:`release`."""
 
-    def __init__(self, path: Path, lock: IO[str]):
+    def __init__(self, path: Path, lock: IO[str], created: bool):
         self.path = path
         self.completed: list[str] = []
         self._lock: IO[str] | None = lock
+        self._created = created
+
+    @staticmethod
+    def check(path: Path, *, overwrite: bool = False, flag: str = "--out") -> None:
+        """What :meth:`claim` would refuse, found without creating anything (``tailsitter
+        check``): a file, a non-empty folder without ``overwrite``, a folder that cannot be
+        created or written. A folder in use is only found by claiming it."""
+        if path.exists() and not path.is_dir():
+            raise InputError(flag, None, f"{str(path)!r} is a file: expected an output folder")
+        if path.is_dir():
+            others = sorted(p.name for p in path.iterdir() if p.name != LOCK_NAME)
+            if others and not overwrite:
+                raise InputError(flag, None, _not_empty(path, others))
+        base = path
+        while not base.exists():  # the nearest existing ancestor is where the folder is made
+            base = base.parent
+        if not base.is_dir():
+            raise InputError(flag, None, f"{str(path)!r}: cannot write there ({str(base)!r} is a file)")
+        if not os.access(base, os.W_OK | os.X_OK):
+            raise InputError(flag, None, f"{str(path)!r}: cannot write there (permission denied)")
 
     @classmethod
     def claim(cls, path: Path, *, overwrite: bool = False, flag: str = "--out") -> RunFolder:
@@ -52,6 +72,7 @@ class RunFolder:
         naming ``flag``."""
         if path.exists() and not path.is_dir():
             raise InputError(flag, None, f"{str(path)!r} is a file: expected an output folder")
+        created = not path.exists()
         try:
             path.mkdir(parents=True, exist_ok=True)
             lock = (path / LOCK_NAME).open("a", encoding="utf-8")
@@ -64,14 +85,11 @@ class RunFolder:
                 lock.close()
                 busy = f"{str(path)!r}: another run is writing into this folder"
                 raise InputError(flag, None, busy) from None
-        folder = cls(path, lock)
+        folder = cls(path, lock, created)
         others = sorted(p.name for p in path.iterdir() if p.name != LOCK_NAME)
         if others and not overwrite:
             folder.release()
-            found = f"{others[0]}, ..." if len(others) > 1 else others[0]
-            raise InputError(
-                flag, None, f"{str(path)!r} is not empty ({found}): expected a new folder, or --overwrite"
-            )
+            raise InputError(flag, None, _not_empty(path, others))
         for name in others:
             if name in OUTPUT_NAMES or ".partial." in name:
                 with contextlib.suppress(FileNotFoundError):
@@ -97,10 +115,20 @@ class RunFolder:
             self.partial(name).unlink()
 
     def release(self) -> None:
-        """Remove the lock file and release the lock (the folder then holds outputs only)."""
+        """Remove the lock file and release the lock (the folder then holds outputs only); a
+        folder this claim created and nothing was written into (the flight could not be
+        built) is removed, so bad input leaves nothing behind."""
         if self._lock is None:
             return
         with contextlib.suppress(OSError):
             (self.path / LOCK_NAME).unlink()
         self._lock.close()
         self._lock = None
+        if self._created:
+            with contextlib.suppress(OSError):
+                self.path.rmdir()  # only if empty
+
+
+def _not_empty(path: Path, names: list[str]) -> str:
+    found = f"{names[0]}, ..." if len(names) > 1 else names[0]
+    return f"{str(path)!r} is not empty ({found}): expected a new folder, or --overwrite"
