@@ -167,6 +167,28 @@ class VehicleParams:
         surfaces = 2.0 * self.elevons.mass_kg + self.rudder.mass_kg
         if surfaces >= self.mass.mass_kg:
             raise FieldError("mass.mass_kg", "must exceed the mass of the control surfaces")
+        self._check_inertia_fits()
+
+    def _check_inertia_fits(self) -> None:
+        """A body of mass m whose every point lies within R of its centre of mass has no
+        moment of inertia above m R^2 about an axis through it (all of the mass at R, square
+        to the axis). R from the airframe's extent (wing and fin tips, trailing edges,
+        propeller): catches a units slip such as g cm^2 for kg m^2 (1e7 too large)."""
+        reach_x = max(
+            abs(self.wing.trailing_edge_x_m),
+            abs(self.tail.trailing_edge_x_m),
+            abs(self.wing.leading_edge_x_m(0.0)),
+            abs(self.propeller.x_m),
+        )
+        reach = math.sqrt(reach_x**2 + self.wing.semispan_m**2 + self.tail.semispan_m**2)
+        bound = self.mass.mass_kg * reach**2
+        if max(self.mass.inertia_kg_m2) > bound:
+            raise FieldError(
+                "mass.inertia_kg_m2",
+                f"{max(self.mass.inertia_kg_m2):.3g} kg m^2 is more than any {self.mass.mass_kg:g} kg body "
+                f"within {reach:.2f} m of its centre of mass can have (m R^2 = {bound:.3g}); "
+                "expected kg m^2",
+            )
 
     @property
     def max_thrust_n(self) -> float:

@@ -23,13 +23,14 @@ The schema, table by table (every key optional unless marked required)::
 
     [simulation]
     duration_s = 45.0              # required
-    timestep_s = 0.001             # physics step
+    timestep_s = 0.001             # physics step, 1e-5 to 0.01 s
     seed = 0                       # seeds every random choice of the scenario
     aero = "hover"                 # "hover" (the paper's Sec. II), "full" (full envelope), "none"
     sections = "naca0012"          # section curves of the full model: "naca0012" or "generic"
     reynolds = 3.6e5               # the NACA 0012 table's column (one of the eleven)
     wind_ned_m_s = [0, 0, 0]       # steady wind (full aerodynamics only): the air's velocity, NED
     plant = "mujoco"               # or "longitudinal": the paper's own point-mass model (Sec. IV)
+    max_physics_steps = 10000000   # duration / timestep may not exceed it (raise it on purpose)
 
     [initial]
     on_ground = true               # standing on its feet (then altitude is ignored)
@@ -134,15 +135,27 @@ def _check_reynolds(reynolds: float) -> None:
 @dataclasses.dataclass(frozen=True)
 class SimulationSpec:
     duration_s: float = schema.spec(gt=0.0, le=7200.0)
-    timestep_s: float = schema.spec(0.001, gt=0.0, le=0.01)
+    # At least 10 us: 100 times finer than the default, far below the fastest dynamics (the
+    # servos at 50 rad/s); a 45 s flight at 1e-9 s would take days.
+    timestep_s: float = schema.spec(0.001, ge=1e-5, le=0.01)
     seed: int = schema.spec(0, ge=0)
     aero: Literal["hover", "full", "none"] = "hover"
     sections: Literal["naca0012", "generic"] = "naca0012"
     reynolds: float = schema.spec(3.6e5, gt=0.0)
     wind_ned_m_s: tuple[float, float, float] = schema.spec((0.0, 0.0, 0.0), ge=-50.0, le=50.0)
     plant: Literal["mujoco", "longitudinal"] = "mujoco"
+    # A run's physics steps (duration / timestep) are capped unless raised on purpose: the
+    # default admits the longest duration at the default step (7.2 M), not hours of stepping.
+    max_physics_steps: int = schema.spec(10_000_000, ge=1)
 
     def __post_init__(self) -> None:
+        steps = self.duration_s / self.timestep_s
+        if steps > self.max_physics_steps:
+            raise FieldError(
+                "duration_s",
+                f"{self.duration_s:g} s at {self.timestep_s:g} s steps is {steps:.3g} physics steps, "
+                f"more than simulation.max_physics_steps = {self.max_physics_steps} (raise it to fly this)",
+            )
         _check_reynolds(self.reynolds)
 
 
@@ -530,15 +543,28 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None, seed: in
     try:
         scenario = schema.build(Scenario, table)
     except FieldError as error:
-        from_set = overrides and any(o.split("=", 1)[0].strip() == error.key for o in overrides)
-        if from_set:
+        if _set_by(overrides, error.key):
             raise InputError("--set", error.key, error.message) from None
         if seed is not None and error.key == "simulation.seed":
             raise InputError("--seed", None, error.message) from None
         line = schema.locate(path.read_text(encoding="utf-8"), error.key)
         raise InputError(str(path), error.key, error.message, line) from None
-    scenario.plant_params()
+    try:
+        scenario.plant_params()
+    except InputError as error:
+        if error.key is not None and _set_by(overrides, error.key):
+            raise InputError("--set", error.key, error.message) from None
+        raise
     return scenario
+
+
+def _set_by(overrides: list[str] | None, key: str) -> bool:
+    """Whether ``key`` was given by a ``--set`` (itself, or a table holding it)."""
+    for item in overrides or ():
+        given = item.split("=", 1)[0].strip()
+        if key == given or key.startswith(given + "."):
+            return True
+    return False
 
 
 def builtin_scenarios() -> list[Path]:

@@ -151,3 +151,20 @@ def test_overrides_are_validated(pogo: VehicleParams) -> None:
 def test_parameters_are_frozen(pogo: VehicleParams) -> None:
     with pytest.raises(AttributeError):
         pogo.mass.mass_kg = 1.0  # type: ignore[misc]
+
+
+def test_an_inertia_no_body_of_this_size_can_have_is_refused(pogo: VehicleParams) -> None:
+    """Upper bound m R^2 (all the mass at the airframe's farthest reach, R < 0.6 m for the
+    Pogo: 0.38 m tail to nose and 0.33 m wing semispan). The extreme a real Pogo could reach,
+    all of its mass at the wing tips (Ixx = m b^2 / 4 = 0.037 kg m^2), passes; a units slip of
+    g cm^2 for kg m^2 (1e7 times) does not."""
+    m, b = pogo.mass.mass_kg, pogo.wing.span_m
+    at_the_tips = m * b**2 / 4.0
+    assert at_the_tips == pytest.approx(0.037, abs=1e-3)
+    with_overrides(pogo, {"mass.inertia_kg_m2": [at_the_tips, at_the_tips, at_the_tips]}, "--set")
+    slipped = [1e7 * i for i in pogo.mass.inertia_kg_m2]
+    with pytest.raises(InputError, match=r"inertia_kg_m2: 1\.7e\+05 kg m\^2 is more than any 0\.35 kg body"):
+        with_overrides(pogo, {"mass.inertia_kg_m2": slipped}, "--set")
+    # Above m (0.6 m)^2 = 0.126 kg m^2 no Pogo-sized body goes.
+    with pytest.raises(InputError, match="expected kg m"):
+        with_overrides(pogo, {"mass.inertia_kg_m2": [0.07, 0.13, 0.13]}, "--set")

@@ -203,3 +203,24 @@ def test_strip_model_generator_needs_the_full_aerodynamics(tmp_path: Path) -> No
         InputError, match=r"controller\.transitions\.throw_fraction: expected a number .*<= 1"
     ):
         load_scenario(path)
+
+
+def test_implausible_runs_are_refused_with_their_reason() -> None:
+    """A step below 10 us, or more physics steps than simulation.max_physics_steps (10 M by
+    default: 7200 s at 1 ms is 7.2 M and passes), unless the cap is raised on purpose."""
+    with pytest.raises(InputError, match=r"^--set: simulation.timestep_s: expected a number >= 1e-05"):
+        load_scenario("fig4_hover", ["simulation.timestep_s=1e-9"])
+    load_scenario("fig4_hover", ["simulation.duration_s=7200"])
+    with pytest.raises(InputError, match=r"is 2e\+07 physics steps, more than simulation.max_physics_steps"):
+        load_scenario("fig4_hover", ["simulation.timestep_s=1e-5", "simulation.duration_s=200"])
+    raised = [
+        "simulation.timestep_s=1e-5",
+        "simulation.duration_s=200",
+        "simulation.max_physics_steps=20000000",
+    ]
+    assert load_scenario("fig4_hover", raised).simulation.max_physics_steps == 20_000_000
+
+
+def test_a_vehicle_value_from_set_is_blamed_on_set() -> None:
+    with pytest.raises(InputError, match=r"^--set: vehicle.overrides.mass.inertia_kg_m2: "):
+        load_scenario("fig4_hover", ["vehicle.overrides.mass.inertia_kg_m2=[18000, 170000, 170000]"])
