@@ -18,12 +18,15 @@ from __future__ import annotations
 import argparse
 import datetime
 import os
+import signal
+import socket
 import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TextIO
+from types import FrameType
+from typing import Any, TextIO
 
 from tailsitter.errors import InputError
 
@@ -38,29 +41,41 @@ class _ArgumentParser(argparse.ArgumentParser):
 
 
 class Progress:
-    """A one-line progress bar on a terminal; silent when stderr is not one."""
+    """Progress of a long computation on stderr: on a terminal a bar with an ETA, redrawn at
+    most every 0.1 s; elsewhere (CI, ``| tee``) a plain line at every tenth of the way."""
 
-    def __init__(self, label: str, stream: TextIO):
+    def __init__(self, label: str, stream: TextIO, unit: str | None = "s"):
         self._label = label
+        self._unit = unit  # of the progress's values: shown as "t = 2.0 / 5.0 s"; None: hidden
         self._stream = stream
-        self._active = stream.isatty()
+        self._tty = stream.isatty()
+        self._start = time.monotonic()
         self._last = 0.0
+        self._tenth = 0
 
     def __call__(self, t: float, total: float) -> None:
-        if not self._active:
-            return
+        fraction = min(max(t / total, 0.0), 1.0) if total > 0 else 1.0
+        where = f"  t = {t:.1f} / {total:.1f} {self._unit}" if self._unit else ""
         now = time.monotonic()
+        if not self._tty:
+            tenth = int(fraction * 10.0 + 1e-9)
+            if tenth > self._tenth:
+                self._tenth = tenth
+                self._stream.write(f"{self._label}: {fraction:4.0%}{where}\n")
+                self._stream.flush()
+            return
         if now - self._last < 0.1 and t < total:
             return
         self._last = now
-        fraction = min(max(t / total, 0.0), 1.0) if total > 0 else 1.0
+        elapsed = now - self._start
+        eta = f"  ETA {elapsed * (1.0 - fraction) / fraction:5.0f} s" if fraction > 0.02 else ""
         filled = round(30 * fraction)
         bar = "#" * filled + "-" * (30 - filled)
-        self._stream.write(f"\r  {self._label}  [{bar}] {fraction:4.0%}  t = {t:6.1f} / {total:.1f} s")
+        self._stream.write(f"\r  {self._label}  [{bar}] {fraction:4.0%}{where}{eta}")
         self._stream.flush()
 
     def done(self) -> None:
-        if self._active:
+        if self._tty:
             self._stream.write("\n")
             self._stream.flush()
 
@@ -87,13 +102,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     progress.done()
     s = result.summary
-    tracking = s["tracking"]
-    metric = ""
-    for name, unit in (("position_error_m", "m"), ("attitude_error_deg", "deg")):
-        if name in tracking:
-            m = tracking[name]
-            metric = f"; {name.split('_')[0]} error rms {m['rms']:.3g} {unit}, max {m['max']:.3g} {unit}"
-            break
+    metric = _headline(scenario.controller.kind, s["tracking"])
     print(
         f"{scenario.name}: {result.status}, {result.message}; {s['simulated_time_s']:.1f} s simulated "
         f"in {s['wall_time_s']:.1f} s ({s['real_time_factor']:.0f}x real time){metric}; outputs in {out}"
@@ -106,6 +115,26 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
         return OUTPUT_FAILED
     return EXIT_CODES[result.status]
+
+
+def _headline(kind: str, tracking: dict[str, Any]) -> str:
+    """The metric that matters for the kind of run: the path errors of a transition, the
+    recovery time of an attitude hold, the position error of a hover flight."""
+    if kind == "trajectory" and "x_error_m" in tracking:
+        x, z = tracking["x_error_m"], tracking["z_error_m"]
+        return (
+            f"; path error max |x| {x['max']:.3g} m, |z| {z['max']:.3g} m "
+            f"(rms {x['rms']:.3g} m, {z['rms']:.3g} m)"
+        )
+    if kind == "attitude_hold" and "attitude_error_deg" in tracking:
+        a = tracking["attitude_error_deg"]
+        settled = a.get("settled_s")
+        within = f"within 5 deg from t = {settled:.2f} s" if settled == settled else "not within 5 deg"
+        return f"; attitude error {a['max']:.3g} deg at most, {within}, {a['final']:.2g} deg at the end"
+    if "position_error_m" in tracking:
+        p = tracking["position_error_m"]
+        return f"; position error rms {p['rms']:.3g} m, max {p['max']:.3g} m"
+    return ""
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -144,27 +173,67 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     path = run / "recording.rrd" if run.is_dir() else run
     if not path.is_file():
         raise InputError(str(run), None, "no recording here (expected a run folder or an .rrd file)")
-    viewer = [sys.executable, "-m", "rerun"]
+    viewer = [sys.executable, "-m", "rerun", "--bind", "127.0.0.1"]  # localhost, not 0.0.0.0
+    env = dict(os.environ)
     if args.web:
+        for port in (args.port, args.port + 1):
+            _check_port_free(port)
         cmd = [
             *viewer,
             "--serve-web",
             str(path),
-            "--bind",
-            "127.0.0.1",
             "--web-viewer-port",
             str(args.port),
             "--port",
             str(args.port + 1),
         ]
+        env.setdefault("RUST_LOG", "warn")  # one URL, ours, not the viewer's own beside it
         grpc = f"rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{args.port + 1}%2Fproxy"
-        print(f"serving {path} at http://127.0.0.1:{args.port}?url={grpc} (Ctrl-C to stop)")
+        print(f"serving {path} at http://127.0.0.1:{args.port}?url={grpc} (Ctrl-C to stop)", flush=True)
     else:
+        if sys.platform.startswith("linux") and not (env.get("DISPLAY") or env.get("WAYLAND_DISPLAY")):
+            raise InputError(
+                "replay", None, "no display here (DISPLAY is not set): use --web to view it in a browser"
+            )
         cmd = [*viewer, str(path)]
+    return _supervise(cmd, env)
+
+
+def _check_port_free(port: int) -> None:
+    if not 1 <= port <= 65535:
+        raise InputError("--port", None, f"{port}: expected a port in 1..65534 (gRPC uses port + 1)")
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        try:
+            probe.bind(("127.0.0.1", port))
+        except OSError:
+            raise InputError(
+                "--port", None, f"port {port} is in use: expected a free one (gRPC uses port + 1)"
+            ) from None
+
+
+def _supervise(cmd: list[str], env: dict[str, str]) -> int:
+    """Run the viewer until it exits; a Ctrl-C or SIGTERM stops it too (never left orphaned,
+    holding its ports)."""
+
+    def stop(signum: int, frame: FrameType | None) -> None:
+        raise KeyboardInterrupt
+
+    # Its own process group: `python -m rerun` starts the viewer binary as a further child,
+    # which stopping the wrapper alone would orphan.
+    child = subprocess.Popen(cmd, env=env, start_new_session=True)
+    previous = signal.signal(signal.SIGTERM, stop)
     try:
-        return subprocess.call(cmd)
+        return child.wait()
     except KeyboardInterrupt:
+        os.killpg(child.pid, signal.SIGTERM)
+        try:
+            child.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            os.killpg(child.pid, signal.SIGKILL)
+            child.wait()
         return INTERRUPTED
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _cmd_vehicle(args: argparse.Namespace) -> int:
@@ -242,7 +311,7 @@ def _cmd_corridor(args: argparse.Namespace) -> int:
         raise InputError("--reynolds", None, f"{args.reynolds:g}: expected 1e4..1e7 (the data's range)")
     params = load_vehicle(args.vehicle)
     model = SegmentModel.from_vehicle(params, section_curves("naca0012", reynolds=args.reynolds))
-    progress = Progress("corridor", sys.stderr)
+    progress = Progress("corridor", sys.stderr, unit=None)
     corridor = transition_corridor(
         params,
         model,

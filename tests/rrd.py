@@ -55,6 +55,19 @@ def blueprint_count(path: str) -> int:
     return len(RrdReader(path).blueprints())
 
 
+def blueprint_values(path: str, component: str) -> list[Any]:
+    """Every value of one blueprint component (e.g. ``EyeControls3D:tracking_entity``), one
+    per view that sets it."""
+    reader = RrdReader(path)
+    values: list[Any] = []
+    for store in reader.blueprints():
+        for chunk in reader.stream(store=store):
+            batch = chunk.to_record_batch()
+            if component in batch.schema.names:
+                values.extend(v for row in batch.column(component).to_pylist() for v in row or ())
+    return values
+
+
 FIGURE7_OUTPUTS = (
     "recording.rrd",
     "timeseries.csv",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -13,7 +14,7 @@ from pathlib import Path
 import mujoco
 import pytest
 
-from tailsitter import load_vehicle
+from tailsitter import cli, load_vehicle
 from tailsitter.aero.hover import HoverGeometry
 from tailsitter.cli import main
 from tailsitter.scenario import builtin_scenarios
@@ -182,24 +183,83 @@ def test_list_check_and_vehicle(tmp_path: Path, capsys: pytest.CaptureFixture[st
 def test_replay_opens_the_recording(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """The viewer itself needs a display; check what would be launched, natively and on the web."""
+    """The viewer itself needs a display; check what would be launched, natively and on the
+    web, both listening on localhost only."""
     (tmp_path / "recording.rrd").write_bytes(b"")
     launched: list[list[str]] = []
 
-    def call(cmd: list[str]) -> int:
+    def supervise(cmd: list[str], env: dict[str, str]) -> int:
         launched.append(cmd)
         return 0
 
-    monkeypatch.setattr(subprocess, "call", call)
+    monkeypatch.setattr(cli, "_supervise", supervise)
+    monkeypatch.setenv("DISPLAY", ":0")
     assert main(["replay", str(tmp_path)]) == 0
     assert launched[-1][-1] == str(tmp_path / "recording.rrd")
     assert launched[-1][:3] == [sys.executable, "-m", "rerun"]
+    assert launched[-1][launched[-1].index("--bind") + 1] == "127.0.0.1"
     assert main(["replay", str(tmp_path / "recording.rrd"), "--web", "--port", "9200"]) == 0
     web = launched[-1]
     assert web[web.index("--serve-web") + 1] == str(tmp_path / "recording.rrd")
     assert web[web.index("--bind") + 1] == "127.0.0.1"
     assert web[web.index("--web-viewer-port") + 1] == "9200"
     assert "http://127.0.0.1:9200" in capsys.readouterr().out
+
+
+def test_replay_says_what_is_wrong_in_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """No display: use --web. A busy port: refused before any URL is printed."""
+    (tmp_path / "recording.rrd").write_bytes(b"")
+    monkeypatch.setattr(cli, "_supervise", lambda cmd, env: pytest.fail("launched"))
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    if sys.platform.startswith("linux"):
+        assert main(["replay", str(tmp_path)]) == 2
+        assert "use --web" in capsys.readouterr().err
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        assert main(["replay", str(tmp_path), "--web", "--port", str(port)]) == 2
+        captured = capsys.readouterr()
+        assert (
+            captured.err
+            == f"tailsitter: --port: port {port} is in use: expected a free one (gRPC uses port + 1)\n"
+        )
+        assert captured.out == ""
+
+
+def _listening(port: int) -> bool:
+    with socket.socket() as probe:
+        return probe.connect_ex(("127.0.0.1", port)) == 0
+
+
+def test_sigterm_stops_the_web_viewer_too(tmp_path: Path) -> None:
+    """`replay --web` then SIGTERM: the viewer (a grandchild, the rerun binary) goes with it,
+    both of its ports free again."""
+    assert main(["run", "attitude_recovery", "--out", str(tmp_path / "r"), "--no-plot"]) == 0
+    with socket.socket() as free:
+        free.bind(("127.0.0.1", 0))
+        port = free.getsockname()[1]
+    if port == 65535 or _listening(port + 1):
+        pytest.skip("no free pair of ports")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tailsitter.cli", "replay", str(tmp_path / "r"), "--web", "--port", str(port)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 60
+    while not _listening(port) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _listening(port)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) == 130
+    deadline = time.monotonic() + 10  # 5 s for a SIGTERM to take, then SIGKILL
+    while (_listening(port) or _listening(port + 1)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _listening(port)
+    assert not _listening(port + 1)
 
 
 @pytest.mark.parametrize(
@@ -306,3 +366,21 @@ def test_check_checks_the_output_folder(tmp_path: Path, capsys: pytest.CaptureFi
     assert "cannot write there" in capsys.readouterr().err
     assert main(["check", "fig4_hover", "--out", str(tmp_path / "new" / "run")]) == 0
     assert not (tmp_path / "new").exists()  # check creates nothing
+
+
+def test_each_kind_of_run_prints_its_headline(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The one-line result names the metric that matters: the recovery of an attitude hold
+    (the attitude loop at 10 rad/s recovers in well under a second), the path errors of a
+    transition, and plain progress lines when stderr is not a terminal (pytest's is not)."""
+    assert main(["run", "attitude_recovery", "--out", str(tmp_path / "a"), "--no-plot"]) == 0
+    captured = capsys.readouterr()
+    line = captured.out
+    assert "within 5 deg from t = 0." in line
+    assert "at the end" in line
+    progress = captured.err.splitlines()
+    assert progress[0] == "attitude_recovery:  10%  t = 0.5 / 5.0 s"
+    assert progress[-1] == "attitude_recovery: 100%  t = 5.0 / 5.0 s"
+    assert len(progress) == 10
+    sets = ["--set", "simulation.duration_s=20", "--no-plot"]
+    assert main(["run", "fig7_longitudinal", "--out", str(tmp_path / "b"), *sets]) == 0
+    assert "path error max |x| " in capsys.readouterr().out

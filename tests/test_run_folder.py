@@ -96,12 +96,12 @@ def test_a_failed_output_is_one_line_and_the_others_are_written(
     out = tmp_path / "run"
     code = main(["run", "attitude_recovery", "--out", str(out), "--set", "simulation.duration_s=1"])
     assert code == OUTPUT_FAILED
-    err = capsys.readouterr().err
-    assert err == f"tailsitter: {out / 'timeseries.csv'}: not written (No space left on device)\n"
+    err = capsys.readouterr().err.splitlines()[-1]  # after the progress lines
+    assert err == f"tailsitter: {out / 'timeseries.csv'}: not written (No space left on device)"
     assert sorted(p.name for p in out.iterdir()) == ["figure.png", "recording.rrd", "summary.json"]
     summary = json.loads((out / "summary.json").read_text())
     assert "csv" not in summary["outputs"]
-    assert summary["output_errors"] == [err.removeprefix("tailsitter: ").strip()]
+    assert summary["output_errors"] == [err.removeprefix("tailsitter: ")]
 
 
 def test_a_folder_removed_during_the_run_is_reported(tmp_path: Path) -> None:

@@ -9,7 +9,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rrd import assert_figure7_outputs, blueprint_count, count_rows, entity_paths, read_scalars
+from rrd import (
+    assert_figure7_outputs,
+    blueprint_count,
+    blueprint_values,
+    count_rows,
+    entity_paths,
+    read_scalars,
+)
 
 from tailsitter.runner import run
 from tailsitter.scenario import builtin_scenarios, load_scenario
@@ -66,6 +73,11 @@ def test_recording_holds_the_scene_the_plots_and_every_row(fig4_run: Path) -> No
     }
     assert expected <= entities
     assert blueprint_count(rrd) == 1
+    # The main 3D view follows the aircraft; every plot shows the whole flight, legend in a
+    # corner (11 plots in the Fig. 4 layout).
+    assert blueprint_values(rrd, "EyeControls3D:tracking_entity") == ["/world/vehicle"]
+    assert blueprint_values(rrd, "TimeAxis:view_range") == [{"start": None, "end": None}] * 11
+    assert len(blueprint_values(rrd, "PlotLegend:corner")) == 11
     assert count_rows(rrd, "/world/vehicle", "Transform3D:translation") == rows
     assert count_rows(rrd, "/world/vehicle/elevon_right", "Transform3D:quaternion") == rows
     t, altitude = read_scalars(rrd, "/plots/altitude")
@@ -184,3 +196,12 @@ def test_fig7_longitudinal_scenario(tmp_path: Path) -> None:
     assert len(tracking["segments"]) == 9  # one per path segment, named by its kind
     assert [row["name"] for row in tracking["segments"]][:4] == ["hover", "climb", "transition", "level"]
     assert_figure7_outputs(tmp_path, tracking)
+
+
+def test_settling_time_is_the_last_exit_from_the_band() -> None:
+    from tailsitter.recording.summary import settling_time
+
+    t = np.arange(6.0)
+    assert settling_time(t, np.array([9.0, 6.0, 4.0, 6.0, 1.0, 0.0]), 5.0) == 4.0  # re-entered at 4
+    assert settling_time(t, np.array([1.0, 1.0, 1.0, 1.0, 1.0, 1.0]), 5.0) == 0.0  # never left
+    assert math.isnan(settling_time(t, np.array([0.0, 0.0, 0.0, 0.0, 0.0, 9.0]), 5.0))  # ends out

@@ -83,15 +83,39 @@ class RerunWriter:
     # --- static scene ---------------------------------------------------------------
 
     def _blueprint(self, rrb: Any) -> Any:
+        # Every plot over the whole flight (not the viewer's trailing window), its legend in a
+        # corner; the plots across the full width below the 3D views, so titles fit.
+        everything = rrb.TimeRangeBoundary.infinite()
+        whole_flight = rrb.TimeAxis(view_range=rrb.TimeRange(start=everything, end=everything))
+        legend = rrb.PlotLegend(corner=rrb.components.Corner2D.LeftTop)
         columns = [
-            rrb.Vertical(*[rrb.TimeSeriesView(name=p.title, origin=f"/plots/{p.key}") for p in col])
+            rrb.Vertical(
+                *[
+                    rrb.TimeSeriesView(
+                        name=p.title, origin=f"/plots/{p.key}", axis_x=whole_flight, plot_legend=legend
+                    )
+                    for p in col
+                ]
+            )
             for col in self._layout.columns
         ]
-        scene = rrb.Spatial3DView(
-            name="Pogo", origin="/world", line_grid=rrb.LineGrid3D(visible=True, spacing=5.0)
+        # The main view follows the aircraft (on the whole field it is a few pixels wide);
+        # the overview beside it shows the field and the paths.
+        follow = rrb.Spatial3DView(
+            name="Pogo",
+            origin="/world",
+            eye_controls=rrb.EyeControls3D(tracking_entity="/world/vehicle"),
+            line_grid=rrb.LineGrid3D(visible=True, spacing=1.0),
+        )
+        overview = rrb.Spatial3DView(
+            name="Overview", origin="/world", line_grid=rrb.LineGrid3D(visible=True, spacing=5.0)
         )
         return rrb.Blueprint(
-            rrb.Horizontal(scene, rrb.Horizontal(*columns), column_shares=[2, 3]),
+            rrb.Vertical(
+                rrb.Horizontal(follow, overview, column_shares=[3, 2]),
+                rrb.Horizontal(*columns),
+                row_shares=[2, 3],
+            ),
             rrb.TimePanel(timeline="sim_time"),
             collapse_panels=False,
         )

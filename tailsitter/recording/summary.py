@@ -18,6 +18,19 @@ POSITION_ERROR = (
 )
 
 
+SETTLED_DEG = 5.0  # an attitude within this of its command has recovered
+
+
+def settling_time(time: NDArray[np.float64], error: NDArray[np.float64], band: float) -> float:
+    """The first time after which ``|error|`` stays within ``band`` to the end, s (NaN if it
+    ends outside it; the first sample's time if it never leaves)."""
+    outside = np.flatnonzero(np.abs(error) > band)
+    if len(outside) == 0:
+        return float(time[0]) if len(time) else math.nan
+    last = int(outside[-1])
+    return float(time[last + 1]) if last + 1 < len(time) else math.nan
+
+
 def _stats(error: NDArray[np.float64]) -> dict[str, float]:
     if len(error) == 0:
         return {"rms": math.nan, "max": math.nan, "final": math.nan}
@@ -51,6 +64,10 @@ def tracking_metrics(
         if name in columns:
             errors[name] = columns[name]
     metrics: dict[str, Any] = {name: _stats(e) for name, e in errors.items()}
+    if "attitude_error_deg" in errors:
+        metrics["attitude_error_deg"]["settled_s"] = settling_time(
+            time, errors["attitude_error_deg"], SETTLED_DEG
+        )
     if segments and errors:
         rows = []
         start = 0.0
