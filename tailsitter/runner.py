@@ -338,12 +338,10 @@ def _write(folder: RunFolder, name: str, write: Callable[[Path], object], errors
     try:
         write(folder.partial(name))
         folder.commit(name)
-    except OutputError as error:
+    except (OutputError, OSError) as error:
         folder.discard(name)
-        errors.append(str(error))
-    except OSError as error:
-        folder.discard(name)
-        errors.append(f"{folder.path / name}: not written ({error.strerror or error})")
+        reason = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
+        errors.append(f"{folder.path / name}: not written ({reason})")
 
 
 def _writer(

@@ -135,3 +135,25 @@ def test_a_second_interrupt_waits_for_the_outputs(tmp_path: Path) -> None:
     assert summary["status"] == "interrupted"
     rows = summary["rows"]
     assert count_rows(str(tmp_path / "recording.rrd"), "/world/vehicle", "Transform3D:translation") == rows
+
+
+def test_a_recording_that_stops_being_written_ends_the_recording_not_the_flight(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """On a full disk Rerun's file-writer thread stops and every flush raises RuntimeError
+    (seen on a 300 kB tmpfs): the flight goes on, the recording is reported and removed,
+    the other outputs are written."""
+    import rerun as rr
+
+    def stopped(self: object, *args: object, **kwargs: object) -> None:
+        raise RuntimeError("File-writer thread shut down prematurely")
+
+    monkeypatch.setattr(rr.RecordingStream, "flush", stopped)
+    result = run(load_scenario("fig4_hover", ["simulation.duration_s=25"]), tmp_path)  # > 1 block
+    assert result.status == "ok"
+    assert result.summary["simulated_time_s"] == pytest.approx(25.0)
+    assert result.output_errors == (
+        f"{tmp_path / 'recording.rrd'}: not written (File-writer thread shut down prematurely)",
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["figure.png", "summary.json", "timeseries.csv"]
+    assert "rerun" not in json.loads((tmp_path / "summary.json").read_text())["outputs"]

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from tailsitter import quaternion as quat
 from tailsitter.recording.panels import Layout
+from tailsitter.recording.run_folder import OutputError
 
 THRUST_ARROW_M_PER_N = 0.05
 SURFACE_ARROW_M_PER_N = 0.2
@@ -74,6 +75,7 @@ class RerunWriter:
         self._layout = layout
         self._loads = load_arrows
         self._rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        self.failure: str | None = None  # why the file stopped being written (e.g. a full disk)
         self._rec.save(str(path))
         self._rec.send_blueprint(self._blueprint(rrb))
         self._trail: list[NDArray[np.float64]] = []
@@ -220,7 +222,19 @@ class RerunWriter:
     # --- rows -------------------------------------------------------------------------
 
     def send(self, columns: Mapping[str, NDArray[np.float64]]) -> None:
-        """Send a block of log rows (``columns[name]`` arrays of equal length), then flush."""
+        """Send a block of log rows (``columns[name]`` arrays of equal length), then flush.
+
+        A file that can no longer be written (the file-writer thread stops on a full disk and
+        the flush raises) ends the recording, not the flight: later blocks are dropped and
+        :meth:`close` reports it."""
+        if self.failure is not None:
+            return
+        try:
+            self._send(columns)
+        except RuntimeError as error:
+            self.failure = str(error)
+
+    def _send(self, columns: Mapping[str, NDArray[np.float64]]) -> None:
         rr, rec, m = self._rr, self._rec, self._model
         time = columns["time_s"]
         if len(time) == 0:
@@ -304,6 +318,13 @@ class RerunWriter:
             )
 
     def close(self) -> None:
-        """Flush and finish the file (writes its footer)."""
-        self._rec.flush()
+        """Flush and finish the file (writes its footer); :class:`OutputError` if it could not
+        be written whole."""
+        if self.failure is None:
+            try:
+                self._rec.flush()
+            except RuntimeError as error:
+                self.failure = str(error)
         self._rec.disconnect()
+        if self.failure is not None:
+            raise OutputError(self.failure)

@@ -35,7 +35,7 @@ OUTPUT_NAMES = ("recording.rrd", "timeseries.csv", "summary.json", "figure.png",
 
 
 class OutputError(Exception):
-    """An output could not be written (full disk, folder gone, permission): one line."""
+    """An output could not be written (full disk, folder gone, permission); ``str`` is why."""
 
 
 class RunFolder:
@@ -106,7 +106,7 @@ class RunFolder:
         try:
             os.replace(self.partial(name), self.path / name)
         except OSError as error:
-            raise OutputError(f"{self.path / name}: not written ({error.strerror})") from None
+            raise OutputError(error.strerror or str(error)) from None
         self.completed.append(name)
 
     def discard(self, name: str) -> None:
