@@ -1,5 +1,8 @@
 """Cost of the hover aerodynamics callback, as a ratio against bare MuJoCo stepping.
 
+The callback both ways: the Python specification and the compiled kernel
+(``simulation.backend``, :mod:`tailsitter.plant.native`).
+
 Both runs fly the same 45 s trimmed hover at 1 kHz (thrust = weight, ailerons against the
 propeller torque). The bare run has no callback: a constant applied moment stands in for
 the trim ailerons, so that it hovers too. Each figure is the best of ``--repeats`` runs.
@@ -48,7 +51,7 @@ def mj_step_seconds(sim: Simulator, with_callback: bool, restore_every: int = ST
     """
     m, d = sim.model, sim.data
     qpos, qvel, act = d.qpos.copy(), d.qvel.copy(), d.act.copy()
-    callback = sim._callback
+    callback = sim._installed  # the backend's: Python adapter or compiled kernel
     if with_callback:
         assert callback is not None
     elapsed = 0.0
@@ -77,8 +80,8 @@ def main() -> None:
     params = load_vehicle("pogo")
     command, initial, prop_torque = hover_trim(params)
 
-    def fresh(aero: str) -> Simulator:
-        sim = Simulator(params, aero=aero, initial=initial)  # type: ignore[arg-type]
+    def fresh(aero: str, backend: str = "native") -> Simulator:
+        sim = Simulator(params, aero=aero, initial=initial, backend=backend)  # type: ignore[arg-type]
         sim.step(command, 1)  # ctrl set, first forward done
         if aero == "none":
             rot = sim.data.xmat[sim.handles.airframe_body].reshape(3, 3)
@@ -86,18 +89,22 @@ def main() -> None:
         return sim
 
     bare = min(mj_step_seconds(fresh("none"), False) for _ in range(args.repeats))
-    aero = min(mj_step_seconds(fresh("hover"), True) for _ in range(args.repeats))
+    python = min(mj_step_seconds(fresh("hover", "python"), True) for _ in range(args.repeats))
+    compiled = min(mj_step_seconds(fresh("hover", "native"), True) for _ in range(args.repeats))
     bare_sim = min(_per_step_simulator(fresh("none"), command, 10) for _ in range(args.repeats))
-    aero_sim = min(_per_step_simulator(fresh("hover"), command, 10) for _ in range(args.repeats))
+    python_sim = min(_per_step_simulator(fresh("hover", "python"), command, 10) for _ in range(args.repeats))
+    native_sim = min(_per_step_simulator(fresh("hover", "native"), command, 10) for _ in range(args.repeats))
     print(f"45 s hover at 1 kHz, mujoco {mujoco.__version__}, best of {args.repeats}")
     rows = (
         ("bare mj_step (no callback)", bare),
-        ("mj_step + hover aero callback", aero),
+        ("mj_step + hover callback, Python", python),
+        ("mj_step + hover callback, native", compiled),
         ("Simulator.step, 100 Hz, no aero", bare_sim),
-        ("Simulator.step, 100 Hz, hover", aero_sim),
+        ("Simulator.step, 100 Hz, hover, Python", python_sim),
+        ("Simulator.step, 100 Hz, hover, native", native_sim),
     )
     for label, seconds in rows:
-        print(f"  {label:34s} {seconds * 1e6:7.2f} us/step   {seconds / bare:5.2f} x bare")
+        print(f"  {label:38s} {seconds * 1e6:7.2f} us/step   {seconds / bare:5.2f} x bare")
 
 
 if __name__ == "__main__":

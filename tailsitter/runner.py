@@ -212,6 +212,7 @@ class _Flown:
     control_ticks: int
     wall_s: float
     log: FlightLog | None = None
+    backend: str = "python"  # what ran the aerodynamics callback (tailsitter.plant.native)
 
 
 def run(
@@ -271,6 +272,7 @@ def _run_in(
         "seed": scenario.simulation.seed,
         "plant": scenario.simulation.plant,
         "aero": scenario.simulation.aero if scenario.simulation.plant == "mujoco" else "point mass",
+        "backend": flown.backend,
         "status": flown.status,
         "message": flown.message,
         "simulated_time_s": flown.simulated_s,
@@ -382,6 +384,7 @@ def _build_mujoco(scenario: Scenario, params: VehicleParams) -> tuple[Simulator,
             initial=scenario.initial_state(plant),
             section=section_curves(scenario.simulation.sections, reynolds=scenario.plant_reynolds),
             wind_ned_m_s=scenario.simulation.wind_ned_m_s,
+            backend=scenario.simulation.backend,
         )
         return sim, build_policy(scenario, params)
 
@@ -470,6 +473,7 @@ def _fly_mujoco(
         round(sim.time_s * policy.rate_hz),
         wall,
         log,
+        sim.backend,
     )
     return flown, writer
 

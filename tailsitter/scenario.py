@@ -31,6 +31,7 @@ The schema, table by table (every key optional unless marked required)::
     wind_ned_m_s = [0, 0, 0]       # steady wind (full aerodynamics only): the air's velocity, NED
     plant = "mujoco"               # or "longitudinal": the paper's own point-mass model (Sec. IV)
     max_physics_steps = 10000000   # duration / timestep may not exceed it (raise it on purpose)
+    backend = "native"             # the hover model compiled (bit-identical), or "python"
 
     [initial]
     on_ground = true               # standing on its feet (then altitude is ignored)
@@ -144,6 +145,7 @@ class SimulationSpec:
     reynolds: float = schema.spec(3.6e5, gt=0.0)
     wind_ned_m_s: tuple[float, float, float] = schema.spec((0.0, 0.0, 0.0), ge=-50.0, le=50.0)
     plant: Literal["mujoco", "longitudinal"] = "mujoco"
+    backend: Literal["native", "python"] = "native"
     # A run's physics steps (duration / timestep) are capped unless raised on purpose: the
     # default admits the longest duration at the default step (7.2 M), not hours of stepping.
     max_physics_steps: int = schema.spec(10_000_000, ge=1)

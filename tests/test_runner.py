@@ -18,6 +18,7 @@ from rrd import (
     read_scalars,
 )
 
+from tailsitter.recording import panels
 from tailsitter.runner import run
 from tailsitter.scenario import builtin_scenarios, load_scenario
 
@@ -73,11 +74,12 @@ def test_recording_holds_the_scene_the_plots_and_every_row(fig4_run: Path) -> No
     }
     assert expected <= entities
     assert blueprint_count(rrd) == 1
-    # The main 3D view follows the aircraft; every plot shows the whole flight, legend in a
-    # corner (11 plots in the Fig. 4 layout).
+    # The main 3D view follows the aircraft; every plot of the Fig. 4 layout shows the whole
+    # flight (both ends unbounded), its legend in a corner.
+    plots = len(panels.FIG4.panels)
     assert blueprint_values(rrd, "EyeControls3D:tracking_entity") == ["/world/vehicle"]
-    assert blueprint_values(rrd, "TimeAxis:view_range") == [{"start": None, "end": None}] * 11
-    assert len(blueprint_values(rrd, "PlotLegend:corner")) == 11
+    assert blueprint_values(rrd, "TimeAxis:view_range") == [{"start": None, "end": None}] * plots
+    assert len(blueprint_values(rrd, "PlotLegend:corner")) == plots
     assert count_rows(rrd, "/world/vehicle", "Transform3D:translation") == rows
     assert count_rows(rrd, "/world/vehicle/elevon_right", "Transform3D:quaternion") == rows
     t, altitude = read_scalars(rrd, "/plots/altitude")

@@ -25,12 +25,28 @@ class ChainedCallback(Protocol):
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None: ...
 
 
+class NativeCallback:
+    """A compiled callback (a ctypes function pointer, e.g. a numba ``@cfunc``'s ``.ctypes``).
+
+    It decides for itself which models are its own (tailsitter.plant.native reads a marker
+    in the model) and cannot hand the others to a Python callback it replaced: ``previous``
+    is kept for :func:`installed`'s bookkeeping only.
+    """
+
+    def __init__(self, function: object):
+        self.function = function
+        self.previous: ControlCallback | None = None
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        self.function(model._address, data._address)  # type: ignore[operator]
+
+
 @contextlib.contextmanager
-def installed(callback: ChainedCallback) -> Iterator[None]:
+def installed(callback: ChainedCallback | NativeCallback) -> Iterator[None]:
     """Install ``callback`` as ``mjcb_control`` for the block; restore the previous one after."""
     previous = mujoco.get_mjcb_control()
     callback.previous = previous
-    mujoco.set_mjcb_control(callback)
+    mujoco.set_mjcb_control(callback.function if isinstance(callback, NativeCallback) else callback)
     try:
         yield
     finally:

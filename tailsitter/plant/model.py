@@ -173,6 +173,10 @@ def _planform_mesh(
     return [float(c) for v in vertices for c in v], faces
 
 
+NATIVE_NUMERIC_NAME = "tailsitter_hover_aero"
+NATIVE_NUMERIC_SIZE = 18
+
+
 def build_spec(params: VehicleParams, timestep_s: float = 0.001) -> mujoco.MjSpec:
     """The MJCF template with every parameter applied, ready to compile."""
     spec = mujoco.MjSpec.from_file(str(resources.model_template_path()))
@@ -268,6 +272,10 @@ def build_spec(params: VehicleParams, timestep_s: float = 0.001) -> mujoco.MjSpe
     thrust.dynprm = [prop.motor_time_constant_s] + [0.0] * 9
     torque_per_thrust = prop.torque_coefficient * prop.diameter_m / prop.thrust_coefficient
     thrust.gear = [1.0, 0.0, 0.0, -prop.spin_direction * torque_per_thrust, 0.0, 0.0]
+    # Room for the native hover kernel's per-vehicle numbers (tailsitter.plant.native), as the
+    # model's first numeric so that every copy of the model carries them; filled after compiling.
+    numeric = spec.add_numeric()
+    numeric.name, numeric.size = NATIVE_NUMERIC_NAME, NATIVE_NUMERIC_SIZE
     return spec
 
 

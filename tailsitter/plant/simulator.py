@@ -32,12 +32,14 @@ from tailsitter.aero.hover import HoverCoefficients
 from tailsitter.aero.sections import SectionCurves, section_curves
 from tailsitter.aero.segments import SegmentModel
 from tailsitter.params import VehicleParams
+from tailsitter.plant import native
 from tailsitter.plant.callback import FullEnvelopeCallback, HoverAeroCallback
-from tailsitter.plant.mjcb import ChainedCallback, installed
+from tailsitter.plant.mjcb import ChainedCallback, NativeCallback, installed
 from tailsitter.plant.model import FOOT_RADIUS_M, build_model
 from tailsitter.state import Command, InitialState, VehicleState
 
 AeroFidelity = Literal["hover", "full", "none"]
+Backend = Literal["native", "python"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,6 +63,11 @@ class Simulator:
     steady wind ``wind_ned_m_s`` (the hover model has no freestream, so no wind either);
     ``aero="none"`` leaves only gravity, contacts and the propeller actuator (used to measure
     bare MuJoCo and for free-fall checks).
+
+    ``backend="native"`` runs the hover model as a compiled callback
+    (:mod:`tailsitter.plant.native`, bit-identical to the Python one, which stays the
+    specification and ``backend="python"``); the full-envelope model has no compiled kernel
+    yet and runs in Python either way. :attr:`backend` says which one runs.
     """
 
     def __init__(
@@ -72,6 +79,7 @@ class Simulator:
         initial: InitialState | None = None,
         section: SectionCurves | None = None,
         wind_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        backend: Backend = "native",
     ):
         if not (0.0 < timestep_s <= 0.01):
             raise ValueError(f"timestep_s must lie in (0, 0.01] s, got {timestep_s}")
@@ -81,16 +89,22 @@ class Simulator:
         self.data = mujoco.MjData(self.model)
         # Built after compiling: compiling with a Python callback installed fails.
         self._callback: ChainedCallback | None = None
+        self.backend: Backend = "python"
         if aero == "hover":
-            self._callback = HoverAeroCallback(
-                self.model, self.data, self.handles, HoverCoefficients.from_vehicle(params)
-            )
+            coefficients = HoverCoefficients.from_vehicle(params)
+            self._callback = HoverAeroCallback(self.model, self.data, self.handles, coefficients)
+            native.write_numeric(self.model, self.handles, coefficients)
         elif aero == "full":
             curves = section if section is not None else section_curves("naca0012")
             self._callback = FullEnvelopeCallback(
                 self.model, self.data, self.handles, SegmentModel.from_vehicle(params, curves)
             )
             self._callback.wind_enu = tuple(float(w) for w in frames.ned_to_enu(wind_ned_m_s))  # type: ignore[assignment]
+        # What runs in mjcb_control; the Python adapter also serves surface_loads() for display.
+        self._installed: ChainedCallback | NativeCallback | None = self._callback
+        if aero == "hover" and backend == "native":
+            kernel = native.hover_kernel(native.struct_offsets(self.model, self.data))
+            self._installed, self.backend = NativeCallback(kernel.ctypes), "native"
         # The wind the states report: the one the aerodynamics blows (none without a freestream).
         self._wind_ned = np.array(wind_ned_m_s if aero == "full" else (0.0, 0.0, 0.0), dtype=float)
         self._max_thrust = params.max_thrust_n
@@ -159,10 +173,10 @@ class Simulator:
             raise ValueError(f"n_steps must be >= 1, got {n_steps}")
         self._apply(command)
         start = self.time_s
-        if self._callback is None:
+        if self._installed is None:
             mujoco.mj_step(self.model, self.data, n_steps)
         else:
-            with installed(self._callback):
+            with installed(self._installed):
                 mujoco.mj_step(self.model, self.data, n_steps)
         self._check(start, n_steps)
         return self.state()

@@ -1,0 +1,109 @@
+"""The compiled hover callback against its specification, the Python one: the same
+``xfrc_applied`` bit for bit over thousands of random states, the same flight bit for bit,
+the models it must leave alone left alone, and its numbers read from each model copy."""
+
+from __future__ import annotations
+
+import copy
+
+import mujoco
+import numpy as np
+import pytest
+
+from tailsitter import VehicleParams
+from tailsitter.aero.hover import HoverCoefficients
+from tailsitter.params import with_overrides
+from tailsitter.plant import native
+from tailsitter.plant.callback import HoverAeroCallback
+from tailsitter.plant.simulator import Simulator
+from tailsitter.runner import run
+from tailsitter.scenario import load_scenario
+
+
+def _both(sim: Simulator) -> tuple[HoverAeroCallback, object]:
+    model, data = sim.model, sim.data
+    python = HoverAeroCallback(model, data, sim.handles, HoverCoefficients.from_vehicle(sim.params))
+    kernel = native.hover_kernel(native.struct_offsets(model, data))
+    return python, kernel.ctypes
+
+
+def _wrench(sim: Simulator, callback: object) -> np.ndarray:
+    sim.data.xfrc_applied[:] = 0.0
+    if isinstance(callback, HoverAeroCallback):
+        callback(sim.model, sim.data)
+    else:
+        callback(sim.model._address, sim.data._address)  # type: ignore[operator]
+    wrench: np.ndarray = sim.data.xfrc_applied.copy()
+    return wrench
+
+
+@pytest.mark.parametrize("mass_kg", [0.35, 0.5])
+def test_the_kernel_gives_the_python_wrench_bit_for_bit(pogo: VehicleParams, mass_kg: float) -> None:
+    """5000 random states (attitude, deflections past their limits, thrust from negative to
+    above full): 0 ULP apart. Two vehicles: the numbers come from each model."""
+    sim = Simulator(with_overrides(pogo, {"mass.mass_kg": mass_kg}, "--set"), backend="native")
+    python, kernel = _both(sim)
+    m, d = sim.model, sim.data
+    rng = np.random.default_rng(2006)
+    nonzero = 0
+    for _ in range(5000):
+        d.qpos[:] = rng.normal(size=m.nq)
+        d.act[:] = rng.uniform(-0.2, 1.2, size=m.na)
+        mujoco.mj_kinematics(m, d)
+        expected, got = _wrench(sim, python), _wrench(sim, kernel)
+        assert np.array_equal(expected.view(np.uint64), got.view(np.uint64))
+        nonzero += bool(np.any(expected != 0.0))
+    assert nonzero > 4000  # the surfaces loaded, not a comparison of zeros (thrust < 0: none)
+
+
+def test_a_flight_is_bit_identical_on_either_backend() -> None:
+    """Every logged signal of 10 s of the Fig. 4 flight, native against Python."""
+
+    def flight(backend: str) -> dict[str, np.ndarray]:
+        sets = ["simulation.duration_s=10", f"simulation.backend={backend}"]
+        result = run(load_scenario("fig4_hover", sets), None)
+        assert result.summary["backend"] == backend
+        return result.columns
+
+    a, b = flight("native"), flight("python")
+    assert a.keys() == b.keys()
+    for name in a:
+        assert np.array_equal(a[name], b[name], equal_nan=True), name
+
+
+def test_models_without_the_marker_are_left_alone(pogo: VehicleParams) -> None:
+    """A model of the user's (no marker numeric) and one whose marker is wrong: untouched."""
+    sim = Simulator(pogo, backend="native")
+    _, kernel = _both(sim)
+    other = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>"
+    )
+    data = mujoco.MjData(other)
+    data.xfrc_applied[:] = 7.0
+    kernel(other._address, data._address)  # type: ignore[operator]
+    assert np.all(data.xfrc_applied == 7.0)
+    sim.model.numeric_data[0] = 0.0  # the marker gone: not ours any more
+    sim.data.act[:] = 1.0
+    sim.data.qpos[7:10] = 0.2
+    mujoco.mj_kinematics(sim.model, sim.data)
+    assert not np.any(_wrench(sim, kernel))
+
+
+def test_model_copies_carry_their_own_numbers(pogo: VehicleParams) -> None:
+    """mujoco.batch steps copies of the model: a copy carries the vehicle's numbers."""
+    sim = Simulator(pogo, backend="native")
+    python, kernel = _both(sim)
+    duplicate = copy.copy(sim.model)
+    assert duplicate._address != sim.model._address
+    assert np.array_equal(duplicate.numeric_data, sim.model.numeric_data)
+    assert duplicate.numeric_data[0] == native.MAGIC
+    data = mujoco.MjData(duplicate)
+    data.act[:] = 0.8
+    data.qpos[:] = sim.data.qpos
+    data.qpos[7:10] = (0.1, -0.2, 0.3)
+    mujoco.mj_kinematics(duplicate, data)
+    kernel(duplicate._address, data._address)  # type: ignore[operator]
+    sim.data.act[:] = 0.8
+    sim.data.qpos[7:10] = (0.1, -0.2, 0.3)
+    mujoco.mj_kinematics(sim.model, sim.data)
+    assert np.array_equal(data.xfrc_applied, _wrench(sim, python))
