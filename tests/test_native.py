@@ -18,6 +18,9 @@ from tailsitter.plant.callback import HoverAeroCallback
 from tailsitter.plant.simulator import Simulator
 from tailsitter.runner import run
 from tailsitter.scenario import load_scenario
+from tailsitter.state import InitialState
+
+HOVERING = InitialState(position_ned_m=(0.0, 0.0, -5.0), throttle=0.75)  # 5 m up, on the thrust
 
 
 def _both(sim: Simulator) -> tuple[HoverAeroCallback, object]:
@@ -107,3 +110,35 @@ def test_model_copies_carry_their_own_numbers(pogo: VehicleParams) -> None:
     sim.data.qpos[7:10] = (0.1, -0.2, 0.3)
     mujoco.mj_kinematics(sim.model, sim.data)
     assert np.array_equal(data.xfrc_applied, _wrench(sim, python))
+
+
+def test_rollout_threads_fly_the_native_aerodynamics(pogo: VehicleParams) -> None:
+    """mujoco.rollout on two threads with the compiled callback installed: every trajectory
+    equals stepping the same model alone with the callback, bit for bit, and differs from the
+    one without aerodynamics (the Python adapters, filtering on their own MjData, would apply
+    none there)."""
+    from mujoco import rollout
+
+    from tailsitter.plant.mjcb import NativeCallback, installed
+
+    sim = Simulator(pogo, initial=HOVERING, backend="native")
+    m, d = sim.model, sim.data
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    start = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, start, spec)
+    controls = np.array([[0.75, a, -a, 0.1] for a in (0.0, 0.1, -0.2, 0.3)])[:, None, :]  # 4 x 1 x nu
+    nstep = 300
+    kernel = NativeCallback(native.hover_kernel(native.struct_offsets(m, d)).ctypes)
+    with installed(kernel):
+        states, _ = rollout.rollout(m, [mujoco.MjData(m), mujoco.MjData(m)], start, controls, nstep=nstep)
+    bare, _ = rollout.rollout(m, mujoco.MjData(m), start, controls, nstep=nstep)
+    for i in range(len(controls)):
+        alone = mujoco.MjData(m)
+        mujoco.mj_setState(m, alone, start, spec)
+        alone.ctrl[:] = controls[i, 0]
+        with installed(kernel):
+            mujoco.mj_step(m, alone, nstep)
+        final = np.empty_like(start)
+        mujoco.mj_getState(m, alone, final, spec)
+        assert np.array_equal(states[i, -1], final)
+        assert not np.array_equal(bare[i, -1], final)
