@@ -1,0 +1,182 @@
+"""Wind near the ground: shear profiles, the discrete 1-cosine gust and Dryden turbulence
+(MIL-F-8785C, Sec. 3.7; MIL-HDBK-1797, App. A), pure functions and seeded generators.
+
+Units SI; the standard's feet appear only where its formulas are written in them. Dryden
+components are along the mean wind (u), across it (v) and vertical (w), as the standard
+defines them, not in any body or NED axes: turning them into the world is the caller's
+choice (the mean wind's heading).
+
+Dryden, as simulated here (each check in ``tests/test_wind.py``):
+
+- longitudinal, ``H_u(s) = sigma_u sqrt(2 T_u) / (1 + T_u s)``;
+- lateral and vertical, ``H(s) = sigma sqrt(T) (1 + sqrt(3) T s) / (1 + T s)^2``;
+
+with ``T = L / V`` (scale length over airspeed, the frozen-turbulence hypothesis) and unit
+two-sided white noise: the variance of each is sigma^2, its two-sided spectrum
+``|H(i omega)|^2`` per rad/s, its autocorrelation ``sigma^2 exp(-xi / L)`` (u) and
+``sigma^2 (1 - xi / 2L) exp(-xi / L)`` (v, w) at separation ``xi = V tau`` (MIL-F-8785C
+Table 3.7.2). Sampled exactly: the filters' state advances by its own transition matrix and
+a Gaussian of the covariance the noise adds over one step (no Euler error, any step).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+FT = 0.3048  # m per ft
+LOW_ALTITUDE_RANGE_FT = (10.0, 1000.0)  # MIL-F-8785C's low-altitude model, clamped to it
+
+
+@dataclasses.dataclass(frozen=True)
+class DrydenParameters:
+    """Intensities (m/s) and scale lengths (m) of the three linear components."""
+
+    sigma_u: float
+    sigma_v: float
+    sigma_w: float
+    length_u: float
+    length_v: float
+    length_w: float
+
+    @classmethod
+    def low_altitude(cls, altitude_m: float, wind_6m_m_s: float) -> DrydenParameters:
+        """MIL-F-8785C Sec. 3.7.2.3 (low altitude, below 1000 ft), with ``h`` in ft:
+        ``L_w = h``, ``L_u = L_v = h / (0.177 + 0.000823 h)^1.2``, ``sigma_w = 0.1 W20``,
+        ``sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4``; ``W20`` the wind at 20 ft
+        (6 m). The altitude is clamped to 10-1000 ft, the model's range (below 10 ft the
+        scale lengths would vanish)."""
+        if wind_6m_m_s < 0.0:
+            raise ValueError(f"the wind at 6 m must be >= 0, got {wind_6m_m_s}")
+        low, high = LOW_ALTITUDE_RANGE_FT
+        h = min(max(altitude_m / FT, low), high)
+        k = 0.177 + 0.000823 * h
+        sigma_w = 0.1 * wind_6m_m_s
+        sigma_uv = sigma_w / k**0.4
+        length_uv = h / k**1.2 * FT
+        return cls(sigma_uv, sigma_uv, sigma_w, length_uv, length_uv, h * FT)
+
+
+class DrydenTurbulence:
+    """A seeded Dryden generator, stepped at a fixed ``dt_s`` (exact discretisation, see the
+    module docstring); starts in its stationary distribution."""
+
+    def __init__(self, parameters: DrydenParameters, airspeed_m_s: float, dt_s: float, seed: int):
+        if airspeed_m_s <= 0.0:
+            raise ValueError(f"the airspeed must be > 0 (frozen turbulence), got {airspeed_m_s}")
+        if dt_s <= 0.0:
+            raise ValueError(f"dt_s must be > 0, got {dt_s}")
+        self.parameters = parameters
+        self._rng = np.random.default_rng(seed)
+        p = parameters
+        t_u = p.length_u / airspeed_m_s
+        self._a_u = math.exp(-dt_s / t_u)
+        self._q_u = p.sigma_u * math.sqrt(-math.expm1(-2.0 * dt_s / t_u))
+        self._u = p.sigma_u * float(self._rng.standard_normal())
+        self._lateral = [
+            _SecondOrder(sigma, length / airspeed_m_s, dt_s, self._rng)
+            for sigma, length in ((p.sigma_v, p.length_v), (p.sigma_w, p.length_w))
+        ]
+
+    def step(self) -> tuple[float, float, float]:
+        """The next sample (u, v, w), m/s."""
+        self._u = self._a_u * self._u + self._q_u * float(self._rng.standard_normal())
+        v, w = (f.step() for f in self._lateral)
+        return self._u, v, w
+
+    def current(self) -> tuple[float, float, float]:
+        return self._u, self._lateral[0].output(), self._lateral[1].output()
+
+
+class _SecondOrder:
+    """``sigma sqrt(T) (1 + sqrt(3) T s) / (1 + T s)^2`` as ``sqrt(3) z1 + (1 - sqrt(3)) z2``
+    with ``z1 = xi / (1 + T s)`` and ``z2 = z1 / (1 + T s)``: state (z1, z2), transition
+    ``exp(-h/T) [[1, 0], [h/T, 1]]``, step covariance from the integrals of
+    ``exp(-2 tau / T) (1, tau/T, tau^2/T^2) / T^2`` over one step (closed form)."""
+
+    def __init__(self, sigma: float, t: float, h: float, rng: np.random.Generator):
+        self._rng = rng
+        self._gain = sigma * math.sqrt(t)
+        e = math.exp(-h / t)
+        self._phi = np.array([[e, 0.0], [e * h / t, e]])
+        a = 2.0 / t
+        f = math.exp(-a * h)
+        i0 = -math.expm1(-a * h) / a
+        i1 = (1.0 - f * (1.0 + a * h)) / a**2
+        i2 = (2.0 - f * (a * a * h * h + 2.0 * a * h + 2.0)) / a**3
+        q = np.array([[i0, i1 / t], [i1 / t, i2 / t**2]]) / t**2
+        self._chol = np.linalg.cholesky(q)
+        stationary = np.array([[0.5, 0.25], [0.25, 0.25]]) / t  # the step's integrals to infinity
+        self._x = np.linalg.cholesky(stationary) @ rng.standard_normal(2)
+
+    def output(self) -> float:
+        z1, z2 = self._x
+        return self._gain * (math.sqrt(3.0) * float(z1) + (1.0 - math.sqrt(3.0)) * float(z2))
+
+    def step(self) -> float:
+        self._x = self._phi @ self._x + self._chol @ self._rng.standard_normal(2)
+        return self.output()
+
+
+def dryden(
+    duration_s: float,
+    dt_s: float,
+    *,
+    airspeed_m_s: float,
+    altitude_m: float,
+    wind_6m_m_s: float,
+    seed: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Dryden turbulence at low altitude (MIL-F-8785C): ``(times (n,), components (n, 3))``,
+    s and m/s, the components along the mean wind, across it and vertical (up), from t = 0
+    every ``dt_s`` to ``duration_s``. Same seed, same series bit for bit."""
+    gen = DrydenTurbulence(DrydenParameters.low_altitude(altitude_m, wind_6m_m_s), airspeed_m_s, dt_s, seed)
+    n = math.floor(duration_s / dt_s + 1e-9) + 1
+    out = np.empty((n, 3))
+    out[0] = gen.current()
+    for i in range(1, n):
+        out[i] = gen.step()
+    times: NDArray[np.float64] = np.arange(n, dtype=np.float64) * dt_s
+    return times, out
+
+
+def one_cosine_gust(distance_m: float, amplitude_m_s: float, length_m: float) -> float:
+    """MIL-F-8785C Sec. 3.7.4 discrete gust: 0 before it, ``(v_m / 2)(1 - cos(pi x / d_m))``
+    over its length ``d_m`` (``x`` the distance flown into it), then ``v_m``: as the standard
+    defines it, a gust that rises and stays (a gust that falls again is the sum of two, the
+    second of opposite sign starting where the first ends its rise)."""
+    if length_m <= 0.0:
+        raise ValueError(f"the gust length must be > 0, got {length_m}")
+    if distance_m <= 0.0:
+        return 0.0
+    if distance_m >= length_m:
+        return amplitude_m_s
+    return 0.5 * amplitude_m_s * (1.0 - math.cos(math.pi * distance_m / length_m))
+
+
+def log_profile(
+    height_m: float, wind_ref_m_s: float, *, ref_height_m: float = 6.096, roughness_m: float
+) -> float:
+    """The logarithmic wind profile, ``W(h) = W_ref ln(h / z0) / ln(h_ref / z0)`` (MIL-F-8785C
+    Sec. 3.7.3.1 with ``h_ref`` = 20 ft and ``z0`` = 0.15 ft for the terminal flight phases, 2 ft
+    otherwise); 0 at and below the roughness height."""
+    if roughness_m <= 0.0 or ref_height_m <= roughness_m:
+        raise ValueError("expected 0 < roughness_m < ref_height_m")
+    if height_m <= roughness_m:
+        return 0.0
+    return wind_ref_m_s * math.log(height_m / roughness_m) / math.log(ref_height_m / roughness_m)
+
+
+def power_profile(
+    height_m: float, wind_ref_m_s: float, *, ref_height_m: float = 10.0, exponent: float = 1.0 / 7.0
+) -> float:
+    """The power-law wind profile, ``W(h) = W_ref (h / h_ref)^alpha`` (alpha = 1/7 over open
+    ground, the usual engineering choice); 0 at and below the ground."""
+    if ref_height_m <= 0.0:
+        raise ValueError("expected ref_height_m > 0")
+    if height_m <= 0.0:
+        return 0.0
+    return wind_ref_m_s * float((height_m / ref_height_m) ** exponent)
