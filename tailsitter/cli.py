@@ -16,6 +16,7 @@ stderr naming the file, the key and what was expected; never a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime
 import os
 import signal
@@ -23,14 +24,16 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from types import FrameType
 from typing import Any, TextIO
 
 from tailsitter.errors import InputError
+from tailsitter.recording.run_folder import OutputError
 
 BAD_INPUT = 2
+OUTPUT_WRITE_FAILED = 3  # as tailsitter.runner.OUTPUT_FAILED: an output could not be written
 INTERRUPTED = 130
 BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a writer whose reader left
 
@@ -176,6 +179,8 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     viewer = [sys.executable, "-m", "rerun", "--bind", "127.0.0.1"]  # localhost, not 0.0.0.0
     env = dict(os.environ)
     if args.web:
+        if not 1 <= args.port <= 65534:
+            raise InputError("--port", None, f"{args.port}: expected 1..65534 (gRPC uses --port + 1)")
         for port in (args.port, args.port + 1):
             _check_port_free(port)
         cmd = [
@@ -200,9 +205,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _check_port_free(port: int) -> None:
-    if not 1 <= port <= 65535:
-        raise InputError("--port", None, f"{port}: expected a port in 1..65534 (gRPC uses port + 1)")
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        # As a server binds (a port in TIME_WAIT after the last replay is free to it).
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             probe.bind(("127.0.0.1", port))
         except OSError:
@@ -219,21 +224,30 @@ def _supervise(cmd: list[str], env: dict[str, str]) -> int:
         raise KeyboardInterrupt
 
     # Its own process group: `python -m rerun` starts the viewer binary as a further child,
-    # which stopping the wrapper alone would orphan.
-    child = subprocess.Popen(cmd, env=env, start_new_session=True)
-    previous = signal.signal(signal.SIGTERM, stop)
+    # which stopping the wrapper alone would orphan. The handler goes in first, and while the
+    # group is stopped further signals are ignored, so that neither can leave it running.
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGTERM, stop)
+    child: subprocess.Popen[bytes] | None = None
     try:
+        child = subprocess.Popen(cmd, env=env, start_new_session=True)
         return child.wait()
     except KeyboardInterrupt:
-        os.killpg(child.pid, signal.SIGTERM)
-        try:
-            child.wait(timeout=5.0)
-        except subprocess.TimeoutExpired:
-            os.killpg(child.pid, signal.SIGKILL)
-            child.wait()
         return INTERRUPTED
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s in previous:
+            signal.signal(s, signal.SIG_IGN)
+        if child is not None and child.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(child.pid, signal.SIGTERM)
+            try:
+                child.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(child.pid, signal.SIGKILL)
+                child.wait()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _cmd_vehicle(args: argparse.Namespace) -> int:
@@ -268,6 +282,15 @@ def _output_file(name: str, flag: str, suffixes: Sequence[str]) -> Path:
     return path
 
 
+@contextlib.contextmanager
+def _writing(name: str, flag: str) -> Iterator[None]:
+    """An output file's write failing (permission, full disk): one line naming the flag, exit 3."""
+    try:
+        yield
+    except OSError as error:
+        raise OutputError(f"{flag}: {name!r}: not written ({error.strerror or error})") from None
+
+
 def _figure_file(name: str, flag: str) -> Path:
     """A figure's output path: a format matplotlib writes (:func:`_output_file`)."""
     from matplotlib.figure import Figure
@@ -279,7 +302,8 @@ def _figure_file(name: str, flag: str) -> Path:
 def _cmd_sections(args: argparse.Namespace) -> int:
     from tailsitter.figures.sections import plot_section_curves
 
-    path = plot_section_curves(_figure_file(args.out, "--out"))
+    with _writing(args.out, "--out"):
+        path = plot_section_curves(_figure_file(args.out, "--out"))
     print(f"section curves written to {path}")
     return 0
 
@@ -321,9 +345,10 @@ def _cmd_corridor(args: argparse.Namespace) -> int:
     )
     progress.done()
     print(describe_corridor(corridor))
-    plot_corridor(
-        out, corridor, title=f"{params.name}: transition corridor (NACA 0012, Re {args.reynolds:.2g})"
-    )
+    with _writing(args.out, "--out"):
+        plot_corridor(
+            out, corridor, title=f"{params.name}: transition corridor (NACA 0012, Re {args.reynolds:.2g})"
+        )
     print(f"corridor figure written to {out}")
     return 0
 
@@ -415,6 +440,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as error:
         print(f"tailsitter: {error}", file=sys.stderr)
         return BAD_INPUT
+    except OutputError as error:
+        print(f"tailsitter: {error}", file=sys.stderr)
+        return OUTPUT_WRITE_FAILED
     except KeyboardInterrupt:
         print("tailsitter: interrupted", file=sys.stderr)
         return INTERRUPTED

@@ -43,7 +43,7 @@ from tailsitter.plant.model import build_model
 from tailsitter.plant.simulator import DivergenceError, Simulator
 from tailsitter.recording import figure, panels, summary
 from tailsitter.recording.log import FlightLog
-from tailsitter.recording.run_folder import OutputError, RunFolder
+from tailsitter.recording.run_folder import OUTPUT_NAMES, OutputError, RunFolder
 from tailsitter.scenario import Scenario
 from tailsitter.state import VehicleState
 
@@ -236,6 +236,11 @@ def run(
     try:
         with _Interrupts() as interrupts:
             return _run_in(scenario, params, folder, rerun, csv, plot, progress, interrupts)
+    except BaseException:
+        if folder is not None:  # what escapes (a bug, a signal before the flight) leaves no parts
+            for name in OUTPUT_NAMES:
+                folder.discard(name)
+        raise
     finally:
         if folder is not None:
             folder.release()
@@ -255,16 +260,14 @@ def _run_in(
     if rrd is not None and not (scenario.record.rerun if rerun is None else rerun):
         rrd = None
     if scenario.simulation.plant == "longitudinal":
-        flown = _fly_longitudinal(scenario, params, progress)
-        interrupts.flight_ended()
+        flown = _fly_longitudinal(scenario, params, progress, interrupts.flight_ended)
         model = build_model(params, scenario.simulation.timestep_s)[0]  # for the 3D geometry
         origin = (0.0, 0.0, -Simulator.standing_height(params))
         writer = _writer(scenario, rrd, model, origin) if rrd is not None else None
         if writer is not None:
             _send_all(writer, flown.columns)
     else:
-        flown, writer = _fly_mujoco(scenario, params, rrd, progress)
-    interrupts.flight_ended()
+        flown, writer = _fly_mujoco(scenario, params, rrd, progress, interrupts.flight_ended)
     result: dict[str, Any] = {
         "scenario": scenario.name,
         "source": scenario.source,
@@ -307,13 +310,17 @@ _OUTPUT_KEYS = {
 
 class _Interrupts:
     """Ctrl-C and SIGTERM during a run: the first stops the flight (``KeyboardInterrupt`` in
-    the loop, which keeps what was flown); any after it, or after the flight has ended, is
-    ignored until the outputs are written (a second Ctrl-C used to leave the folder without
-    its summary). Installed in the main thread only (elsewhere Python delivers no signals),
-    the previous handlers restored on exit."""
+    the loop, which keeps what was flown); any after it, or after the flight has ended, waits
+    until the outputs are written (a second Ctrl-C used to leave the folder without its
+    summary). One that arrives after a flight that was not interrupted is the first request
+    to stop: it is raised once the outputs are written, not lost. Installed in the main
+    thread only (elsewhere Python delivers no signals), the previous handlers restored on
+    exit."""
 
     def __init__(self) -> None:
         self._armed = True
+        self._interrupted = False  # the flight itself was stopped by a signal
+        self._deferred = False  # a first request to stop arrived after the flight
         self._previous: dict[int, Any] = {}
 
     def __enter__(self) -> _Interrupts:
@@ -321,14 +328,18 @@ class _Interrupts:
             self._previous = {s: signal.signal(s, self._handle) for s in (signal.SIGINT, signal.SIGTERM)}
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, kind: object, *exc: object) -> None:
         for s, handler in self._previous.items():
             signal.signal(s, handler)
+        if self._deferred and kind is None:
+            raise KeyboardInterrupt
 
     def _handle(self, signum: int, frame: object) -> None:
         if self._armed:
-            self._armed = False
+            self._armed, self._interrupted = False, True
             raise KeyboardInterrupt
+        if not self._interrupted:
+            self._deferred = True
 
     def flight_ended(self) -> None:
         self._armed = False
@@ -422,6 +433,7 @@ def _fly_mujoco(
     params: VehicleParams,
     rrd: Path | None,
     progress: Callable[[float, float], None] | None,
+    landed: Callable[[], None] = lambda: None,
 ) -> tuple[_Flown, Any]:
     """The 6-DOF flight: the loop of :func:`fly` with the safety monitor and block writes."""
     sim, policy = _build_mujoco(scenario, params)
@@ -457,6 +469,7 @@ def _fly_mujoco(
         status, message = "diverged", str(error)
     except KeyboardInterrupt:
         status, message = "interrupted", f"interrupted at t = {sim.time_s:.2f} s"
+    landed()  # from here on a signal waits for the outputs
     wall = time.perf_counter() - wall_start
     if writer is not None:
         try:
@@ -479,7 +492,10 @@ def _fly_mujoco(
 
 
 def _fly_longitudinal(
-    scenario: Scenario, params: VehicleParams, progress: Callable[[float, float], None] | None
+    scenario: Scenario,
+    params: VehicleParams,
+    progress: Callable[[float, float], None] | None,
+    landed: Callable[[], None] = lambda: None,
 ) -> _Flown:
     """The paper's own point-mass model (Sec. IV), integrated without MuJoCo."""
     section = section_curves(scenario.simulation.sections, reynolds=scenario.simulation.reynolds)
@@ -496,6 +512,7 @@ def _fly_longitudinal(
         record_dt_s=record_dt,
         progress=None if progress is None else (lambda t: progress(t, duration)),
     )
+    landed()  # from here on a signal waits for the outputs
     wall = time.perf_counter() - wall_start
     columns = point_mass_columns(flight, params, math.radians(scenario.reference.path_heading_deg))
     simulated = float(columns["time_s"][-1])

@@ -103,10 +103,10 @@ class _SecondOrder:
         e = math.exp(-h / t)
         self._phi = np.array([[e, 0.0], [e * h / t, e]])
         a = 2.0 / t
-        f = math.exp(-a * h)
-        i0 = -math.expm1(-a * h) / a
-        i1 = (1.0 - f * (1.0 + a * h)) / a**2
-        i2 = (2.0 - f * (a * a * h * h + 2.0 * a * h + 2.0)) / a**3
+        x = a * h
+        i0 = -math.expm1(-x) / a
+        i1 = _tail_integral(x, 1) / a**2
+        i2 = _tail_integral(x, 2) / a**3
         q = np.array([[i0, i1 / t], [i1 / t, i2 / t**2]]) / t**2
         self._chol = np.linalg.cholesky(q)
         stationary = np.array([[0.5, 0.25], [0.25, 0.25]]) / t  # the step's integrals to infinity
@@ -119,6 +119,21 @@ class _SecondOrder:
     def step(self) -> float:
         self._x = self._phi @ self._x + self._chol @ self._rng.standard_normal(2)
         return self.output()
+
+
+def _tail_integral(x: float, n: int) -> float:
+    """``int_0^x t^n e^-t dt`` for n = 1, 2: the closed forms ``1 - e^-x (1 + x)`` and
+    ``2 - e^-x (x^2 + 2x + 2)`` lose every digit to cancellation for a step short against
+    the scale time (x -> 0, near hover), so below x = 1 the series
+    ``sum_k (-1)^k x^(k+n+1) / (k! (k+n+1))`` (30 terms: below 1e-30 of the sum)."""
+    if x >= 1.0:
+        e = math.exp(-x)
+        return 1.0 - e * (1.0 + x) if n == 1 else 2.0 - e * (x * x + 2.0 * x + 2.0)
+    total, term = 0.0, x ** (n + 1)  # term = (-1)^k x^(k+n+1) / k!
+    for k in range(30):
+        total += term / (k + n + 1)
+        term *= -x / (k + 1)
+    return total
 
 
 def dryden(

@@ -142,3 +142,24 @@ def test_rollout_threads_fly_the_native_aerodynamics(pogo: VehicleParams) -> Non
         mujoco.mj_getState(m, alone, final, spec)
         assert np.array_equal(states[i, -1], final)
         assert not np.array_equal(bare[i, -1], final)
+
+
+def test_the_offsets_name_the_fields_themselves(pogo: VehicleParams) -> None:
+    """Found on one simulator, the offsets read each field's own address out of another
+    vehicle's fresh model and data (an empty array's slot would hold a neighbour's)."""
+    import ctypes
+
+    first = Simulator(pogo)
+    offsets = native.struct_offsets(first.model, first.data)
+    other = Simulator(with_overrides(pogo, {"mass.mass_kg": 0.5}, "--set"))
+    m, d = other.model, mujoco.MjData(other.model)
+
+    def stored(address: int, offset: int) -> int:
+        return int.from_bytes(ctypes.string_at(address + offset, 8), "little")
+
+    assert stored(m._address, offsets.numeric_adr) == m.numeric_adr.ctypes.data
+    assert stored(m._address, offsets.numeric_data) == m.numeric_data.ctypes.data
+    assert stored(m._address, offsets.actuator_gainprm) == m.actuator_gainprm.ctypes.data
+    for name in ("qpos", "act", "xmat", "xfrc_applied"):
+        assert stored(d._address, getattr(offsets, name)) == getattr(d, name).ctypes.data, name
+    assert int.from_bytes(ctypes.string_at(m._address + offsets.nnumeric, 4), "little") == m.nnumeric

@@ -157,3 +157,37 @@ def test_a_recording_that_stops_being_written_ends_the_recording_not_the_flight(
     )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["figure.png", "summary.json", "timeseries.csv"]
     assert "rerun" not in json.loads((tmp_path / "summary.json").read_text())["outputs"]
+
+
+def test_a_signal_after_the_flight_waits_for_the_outputs_then_stops(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A SIGTERM while the CSV is written (the flight completed): every output still written
+    whole, then the request to stop honoured (KeyboardInterrupt out of run), not dropped."""
+    write_csv = summary_files.write_csv
+
+    def interrupted(path: Path, *args: object) -> Path:
+        os.kill(os.getpid(), signal.SIGTERM)
+        return write_csv(path, *args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(summary_files, "write_csv", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run(_short(), tmp_path)
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["figure.png", "recording.rrd", "summary.json", "timeseries.csv"]
+    assert json.loads((tmp_path / "summary.json").read_text())["status"] == "ok"
+
+
+def test_bad_input_leaves_no_folders_and_a_stale_folder_is_one_line(tmp_path: Path) -> None:
+    """A flight that cannot be built removes every folder its claim created (a/b/c, all
+    three); --overwrite over a stale 'summary.json' that is a folder is one line, the lock
+    released."""
+    bad = load_scenario("fig4_hover", ["vehicle.overrides.elevons.inner_m=0.2"])
+    with pytest.raises(InputError, match="elevons lie outside the slipstream"):
+        run(bad, tmp_path / "a" / "b" / "c")
+    assert not (tmp_path / "a").exists()
+    used = tmp_path / "used"
+    (used / "summary.json").mkdir(parents=True)
+    with pytest.raises(InputError, match="cannot write there"):
+        run(_short(), used, overwrite=True)
+    assert not (used / LOCK_NAME).exists()

@@ -303,3 +303,32 @@ def test_steady_wind_is_relative_motion_in_the_full_model(pogo: VehicleParams) -
             mujoco.mj_forward(sim.model, sim.data)
     assert windy.data.xfrc_applied == pytest.approx(drifting.data.xfrc_applied, rel=1e-12, abs=1e-12)
     assert np.abs(windy.data.xfrc_applied).max() > 0.1  # and the wind does push
+
+
+@pytest.mark.parametrize("backend", ["python", "native"])
+def test_simulators_in_threads_fly_as_they_do_alone(pogo: VehicleParams, backend: str) -> None:
+    """mj_step releases the GIL: without one lock over the process-global callback, two
+    simulators stepping in two threads installed and restored it out of order and some steps
+    ran without aerodynamics (3 of 10 runs differed). Each threaded run equals its run alone."""
+    import threading
+
+    def fly(throttle: float) -> np.ndarray:
+        sim = Simulator(pogo, initial=_airborne(throttle), backend=backend)  # type: ignore[arg-type]
+        for _ in range(200):
+            sim.step(Command(throttle, 0.1, -0.05, 0.02), 5)
+        return np.concatenate([sim.data.qpos, sim.data.qvel])
+
+    alone = [fly(0.7), fly(0.8)]
+    for _ in range(3):
+        results: list[np.ndarray] = [np.empty(0), np.empty(0)]
+
+        def worker(out: list[np.ndarray], i: int, throttle: float) -> None:
+            out[i] = fly(throttle)
+
+        threads = [threading.Thread(target=worker, args=(results, i, t)) for i, t in enumerate((0.7, 0.8))]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        for got, expected in zip(results, alone, strict=True):
+            assert np.array_equal(got, expected)

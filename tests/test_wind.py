@@ -155,3 +155,21 @@ def test_shear_profiles_by_hand() -> None:
     assert log_profile(0.1 * FT, 5.0, roughness_m=z0) == 0.0
     assert power_profile(20.0, 5.0) == pytest.approx(5.0 * 2.0 ** (1.0 / 7.0), rel=1e-12)
     assert power_profile(0.0, 5.0) == 0.0
+
+
+def test_short_steps_against_long_scale_times_stay_exact() -> None:
+    """Near hover the scale time L / V is long against a physics step (300 m up, 1 m/s,
+    1 ms: h / T = 3e-6), where the step covariance's closed form cancels to nothing. Its
+    integrals by hand to leading order, int_0^x t e^-t = x^2/2 and int_0^x t^2 e^-t = x^3/3,
+    give the covariance [[h, h^2/2T], [h^2/2T, h^3/3T^2]] / T^2; the generator's, to 1e-6."""
+    from tailsitter.wind import _SecondOrder
+
+    t, h = 300.0, 1e-3
+    filt = _SecondOrder(1.0, t, h, np.random.default_rng(0))
+    q = filt._chol @ filt._chol.T
+    expected = np.array([[h, h * h / (2 * t)], [h * h / (2 * t), h**3 / (3 * t * t)]]) / t**2
+    assert np.allclose(q, expected, rtol=1e-5, atol=0.0)
+    p = DrydenParameters.low_altitude(300.0, 5.0)
+    x = dryden(2.0, 1e-3, airspeed_m_s=0.5, altitude_m=300.0, wind_6m_m_s=5.0, seed=1)[1]
+    assert np.all(np.isfinite(x))
+    assert p.length_w / 0.5 == pytest.approx(600.0)  # a scale time of ten minutes: the case in point

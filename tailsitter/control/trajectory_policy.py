@@ -293,8 +293,9 @@ class TrajectoryController:
             desired_quaternion(pitch_cmd, self.heading_rad),
             quat.from_axis_angle((c, s, 0.0), bank),
         )
-        # The integral (the servos' sag under the wing-borne hinge loads) works wing-borne only,
-        # from zero at each regime change: it must not carry one regime's trim into the next.
+        # The integral (the servos' sag under the wing-borne hinge loads) works wing-borne and
+        # pulling up, from zero at each regime change: it must not carry one regime's trim
+        # into the next.
         mode = self.regimes.mode
         if self.aero is not None and mode != self._integrated_mode:
             self.attitude.reset()

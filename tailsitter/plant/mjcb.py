@@ -4,17 +4,25 @@ MuJoCo callbacks are global to the process, not per model. :func:`installed` set
 the duration of a ``with`` block and :func:`suspended` clears it (compiling a model while a
 Python callback is installed fails in MuJoCo); both always put the previous callback back,
 also on error. Nothing else in the package calls ``mujoco.set_mjcb_control``.
+
+Both hold :data:`_GLOBAL_CALLBACK`, one re-entrant lock for the process, for their block:
+``mj_step`` releases the GIL, so two simulators stepping in two threads would otherwise
+install and restore out of order, and one thread's steps would run with the other's
+callback, or none. Stepping from several threads is therefore serialised here (the lock is
+the one piece of module state: it guards the one piece of process state, the callback).
 """
 
 from __future__ import annotations
 
 import contextlib
+import threading
 from collections.abc import Callable, Iterator
 from typing import Protocol
 
 import mujoco
 
 ControlCallback = Callable[[mujoco.MjModel, mujoco.MjData], None]
+_GLOBAL_CALLBACK = threading.RLock()
 
 
 class ChainedCallback(Protocol):
@@ -44,25 +52,27 @@ class NativeCallback:
 @contextlib.contextmanager
 def installed(callback: ChainedCallback | NativeCallback) -> Iterator[None]:
     """Install ``callback`` as ``mjcb_control`` for the block; restore the previous one after."""
-    previous = mujoco.get_mjcb_control()
-    callback.previous = previous
-    mujoco.set_mjcb_control(callback.function if isinstance(callback, NativeCallback) else callback)
-    try:
-        yield
-    finally:
-        mujoco.set_mjcb_control(previous)
-        callback.previous = None
+    with _GLOBAL_CALLBACK:
+        previous = mujoco.get_mjcb_control()
+        callback.previous = previous
+        mujoco.set_mjcb_control(callback.function if isinstance(callback, NativeCallback) else callback)
+        try:
+            yield
+        finally:
+            mujoco.set_mjcb_control(previous)
+            callback.previous = None
 
 
 @contextlib.contextmanager
 def suspended() -> Iterator[None]:
     """No control callback for the block (e.g. while compiling); restore the previous one after."""
-    previous = mujoco.get_mjcb_control()
-    if previous is None:
-        yield
-        return
-    mujoco.set_mjcb_control(None)
-    try:
-        yield
-    finally:
-        mujoco.set_mjcb_control(previous)
+    with _GLOBAL_CALLBACK:
+        previous = mujoco.get_mjcb_control()
+        if previous is None:
+            yield
+            return
+        mujoco.set_mjcb_control(None)
+        try:
+            yield
+        finally:
+            mujoco.set_mjcb_control(previous)

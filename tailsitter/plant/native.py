@@ -40,7 +40,7 @@ from tailsitter.plant.model import NATIVE_NUMERIC_SIZE as NUMERIC_SIZE
 from tailsitter.plant.model import ModelHandles
 
 MAGIC = 20060821.0  # the numeric's first value: "this model is a tailsitter of ours, version 1"
-_SCAN_CHUNK_BYTES = 4096
+_SCAN_CHUNK_BYTES = 256
 _SCAN_LIMIT_BYTES = 1 << 22  # mjData holds its solver statistics inline: ~160 kB before qpos
 
 
@@ -96,18 +96,32 @@ class StructOffsets:
     xfrc_applied: int
 
 
-def _pointer_offsets(address: int, targets: dict[str, int]) -> dict[str, int]:
-    """Where each target address is stored inside the struct at ``address``: read in chunks,
-    never past the last field found (the struct's own memory)."""
+def _pointer_offsets(address: int, targets: dict[str, tuple[int, int, int]]) -> dict[str, int]:
+    """Where each field's pointer is stored inside the struct at ``address``.
+
+    ``targets[name] = (array address, neighbour array address, side)``: the field is the slot
+    just before (side -1) or after (+1) the one holding its neighbour in the struct. An
+    address alone is ambiguous: MuJoCo gives an empty array the address of the array
+    allocated next, so empty arrays' slots near a field can hold its address too; a
+    non-empty neighbour's address is stored once. Read in small chunks, never more than one
+    chunk past the last slot needed."""
+    words = np.zeros(0, dtype=np.uint64)
+    neighbours: dict[str, list[int]] = {name: [] for name in targets}
     found: dict[str, int] = {}
-    offset = 0
-    while len(found) < len(targets) and offset < _SCAN_LIMIT_BYTES:
-        words = np.frombuffer(ctypes.string_at(address + offset, _SCAN_CHUNK_BYTES), dtype=np.uint64)
-        for name, target in targets.items():
-            hits = np.flatnonzero(words == np.uint64(target))
-            if name not in found and len(hits):
-                found[name] = offset + 8 * int(hits[0])
-        offset += _SCAN_CHUNK_BYTES
+    while len(found) < len(targets) and 8 * len(words) < _SCAN_LIMIT_BYTES:
+        start = len(words)
+        chunk = np.frombuffer(ctypes.string_at(address + 8 * start, _SCAN_CHUNK_BYTES), dtype=np.uint64)
+        words = np.concatenate([words, chunk])
+        for name, (target, neighbour, side) in targets.items():
+            slots = neighbours[name]
+            slots.extend(start + int(k) for k in np.flatnonzero(chunk == np.uint64(neighbour)))
+            if len(slots) > 1:
+                raise RuntimeError(
+                    f"{name}: its neighbour is stored twice in MuJoCo's struct; use backend = 'python'"
+                )
+            field = slots[0] + side if slots else -1
+            if name not in found and 0 <= field < len(words) and int(words[field]) == target:
+                found[name] = 8 * field
     missing = set(targets) - set(found)
     if missing:
         raise RuntimeError(f"cannot find {sorted(missing)} in MuJoCo's structs: use backend = 'python'")
@@ -139,21 +153,22 @@ def _nnumeric_offset() -> int:
 
 def struct_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> StructOffsets:
     """The offsets, found in ``model`` and ``data`` (they must have actuators with state)."""
+    # Each field and the non-empty array stored next to it in MuJoCo's structs.
     pointers = _pointer_offsets(
         model._address,
         {
-            "numeric_adr": model.numeric_adr.ctypes.data,
-            "numeric_data": model.numeric_data.ctypes.data,
-            "actuator_gainprm": model.actuator_gainprm.ctypes.data,
+            "numeric_adr": (model.numeric_adr.ctypes.data, model.numeric_size.ctypes.data, -1),
+            "numeric_data": (model.numeric_data.ctypes.data, model.numeric_size.ctypes.data, +1),
+            "actuator_gainprm": (model.actuator_gainprm.ctypes.data, model.actuator_biasprm.ctypes.data, -1),
         },
     )
     fields = _pointer_offsets(
         data._address,
         {
-            "qpos": data.qpos.ctypes.data,
-            "act": data.act.ctypes.data,
-            "xmat": data.xmat.ctypes.data,
-            "xfrc_applied": data.xfrc_applied.ctypes.data,
+            "qpos": (data.qpos.ctypes.data, data.qvel.ctypes.data, -1),
+            "act": (data.act.ctypes.data, data.qvel.ctypes.data, +1),
+            "xmat": (data.xmat.ctypes.data, data.xquat.ctypes.data, +1),
+            "xfrc_applied": (data.xfrc_applied.ctypes.data, data.qfrc_applied.ctypes.data, +1),
         },
     )
     return StructOffsets(

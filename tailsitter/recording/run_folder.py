@@ -29,6 +29,7 @@ try:
 except ImportError:  # pragma: no cover - Windows: no lock, the rest still holds
     fcntl = None  # type: ignore[assignment]
 
+LOCKING: bool = fcntl is not None
 LOCK_NAME = ".tailsitter.lock"
 # Every file a run writes; what ``overwrite`` removes.
 OUTPUT_NAMES = ("recording.rrd", "timeseries.csv", "summary.json", "figure.png", "figure_thrust_detail.png")
@@ -41,7 +42,7 @@ class OutputError(Exception):
 class RunFolder:
     """One run's claim on its output folder; use :meth:`claim`, then :meth:`release`."""
 
-    def __init__(self, path: Path, lock: IO[str], created: bool):
+    def __init__(self, path: Path, lock: IO[str], created: Path | None):
         self.path = path
         self.completed: list[str] = []
         self._lock: IO[str] | None = lock
@@ -52,6 +53,13 @@ class RunFolder:
         """What :meth:`claim` would refuse, found without creating anything (``tailsitter
         check``): a file, a non-empty folder without ``overwrite``, a folder that cannot be
         created or written. A folder in use is only found by claiming it."""
+        try:
+            RunFolder._check(path, overwrite, flag)
+        except OSError as error:  # e.g. an unreadable parent
+            raise InputError(flag, None, f"{str(path)!r}: cannot write there ({error.strerror})") from None
+
+    @staticmethod
+    def _check(path: Path, overwrite: bool, flag: str) -> None:
         if path.exists() and not path.is_dir():
             raise InputError(flag, None, f"{str(path)!r} is a file: expected an output folder")
         if path.is_dir():
@@ -70,30 +78,47 @@ class RunFolder:
     def claim(cls, path: Path, *, overwrite: bool = False, flag: str = "--out") -> RunFolder:
         """Create (if needed), lock and check ``path``; bad input is an :class:`InputError`
         naming ``flag``."""
+        try:
+            return cls._claim(path, overwrite, flag)
+        except OSError as error:  # e.g. an unreadable parent, a stale output that is a folder
+            raise InputError(flag, None, f"{str(path)!r}: cannot write there ({error.strerror})") from None
+
+    @classmethod
+    def _claim(cls, path: Path, overwrite: bool, flag: str) -> RunFolder:
         if path.exists() and not path.is_dir():
             raise InputError(flag, None, f"{str(path)!r} is a file: expected an output folder")
-        created = not path.exists()
-        try:
-            path.mkdir(parents=True, exist_ok=True)
+        top = path  # the outermost folder this claim creates, removed again if left empty
+        while not top.parent.exists() and top.parent != top:
+            top = top.parent
+        created = top if not path.exists() else None
+        path.mkdir(parents=True, exist_ok=True)
+        while True:
             lock = (path / LOCK_NAME).open("a", encoding="utf-8")
-        except OSError as error:
-            raise InputError(flag, None, f"{str(path)!r}: cannot write there ({error.strerror})") from None
-        if fcntl is not None:
+            if not LOCKING:
+                break
             try:
                 fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
                 lock.close()
                 busy = f"{str(path)!r}: another run is writing into this folder"
                 raise InputError(flag, None, busy) from None
+            # A run releasing the folder unlinks the lock file: a lock on the unlinked file
+            # locks nothing, so take it again on the one that is there now.
+            if os.fstat(lock.fileno()).st_ino == (path / LOCK_NAME).stat().st_ino:
+                break
+            lock.close()
         folder = cls(path, lock, created)
-        others = sorted(p.name for p in path.iterdir() if p.name != LOCK_NAME)
-        if others and not overwrite:
+        try:
+            others = sorted(p.name for p in path.iterdir() if p.name != LOCK_NAME)
+            if others and not overwrite:
+                raise InputError(flag, None, _not_empty(path, others))
+            for name in others:
+                if name in OUTPUT_NAMES or ".partial." in name:
+                    with contextlib.suppress(FileNotFoundError):
+                        (path / name).unlink()
+        except BaseException:
             folder.release()
-            raise InputError(flag, None, _not_empty(path, others))
-        for name in others:
-            if name in OUTPUT_NAMES or ".partial." in name:
-                with contextlib.suppress(FileNotFoundError):
-                    (path / name).unlink()
+            raise
         return folder
 
     def partial(self, name: str) -> Path:
@@ -124,9 +149,14 @@ class RunFolder:
             (self.path / LOCK_NAME).unlink()
         self._lock.close()
         self._lock = None
-        if self._created:
-            with contextlib.suppress(OSError):
-                self.path.rmdir()  # only if empty
+        if self._created is not None:
+            folder = self.path
+            with contextlib.suppress(OSError):  # stops at the first folder not empty
+                while True:
+                    folder.rmdir()
+                    if folder == self._created:
+                        break
+                    folder = folder.parent
 
 
 def _not_empty(path: Path, names: list[str]) -> str:
