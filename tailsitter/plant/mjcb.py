@@ -45,9 +45,6 @@ class NativeCallback:
         self.function = function
         self.previous: ControlCallback | None = None
 
-    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        self.function(model._address, data._address)  # type: ignore[operator]
-
 
 @contextlib.contextmanager
 def installed(callback: ChainedCallback | NativeCallback) -> Iterator[None]:

@@ -63,7 +63,7 @@ class RunFolder:
         if path.exists() and not path.is_dir():
             raise InputError(flag, None, f"{str(path)!r} is a file: expected an output folder")
         if path.is_dir():
-            others = sorted(p.name for p in path.iterdir() if p.name != LOCK_NAME)
+            others = _others(path)
             if others and not overwrite:
                 raise InputError(flag, None, _not_empty(path, others))
         base = path
@@ -109,7 +109,7 @@ class RunFolder:
             lock.close()
         folder = cls(path, lock, created)
         try:
-            others = sorted(p.name for p in path.iterdir() if p.name != LOCK_NAME)
+            others = _others(path)
             if others and not overwrite:
                 raise InputError(flag, None, _not_empty(path, others))
             for name in others:
@@ -157,6 +157,11 @@ class RunFolder:
                     if folder == self._created:
                         break
                     folder = folder.parent
+
+
+def _others(path: Path) -> list[str]:
+    """What the folder holds besides a run's lock file, sorted."""
+    return sorted(p.name for p in path.iterdir() if p.name != LOCK_NAME)
 
 
 def _not_empty(path: Path, names: list[str]) -> str:
