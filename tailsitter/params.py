@@ -15,6 +15,7 @@ from typing import Any, Literal
 
 from tailsitter import resources, schema
 from tailsitter.errors import FieldError, InputError
+from tailsitter.sensors.specs import SensorSuiteSpec
 
 
 @dataclasses.dataclass(frozen=True)
@@ -134,7 +135,8 @@ class AeroConstants:
 
 @dataclasses.dataclass(frozen=True)
 class VehicleParams:
-    """One vehicle, as read from its parameter file. ``name`` is the file's stem."""
+    """One vehicle, as read from its parameter file. ``name`` is the file's stem; ``sensors``
+    is None for a file without ``[sensors]`` tables."""
 
     environment: Environment
     mass: MassProperties
@@ -146,6 +148,7 @@ class VehicleParams:
     servo: Servo
     aero: AeroConstants
     name: str = "vehicle"
+    sensors: SensorSuiteSpec | None = None  # the [sensors] tables; None: a vehicle without them
 
     def __post_init__(self) -> None:
         _check_surface_fits("elevons", self.elevons, "wing", self.wing)
@@ -231,7 +234,7 @@ def load_vehicle(name_or_path: str | Path = "pogo") -> VehicleParams:
 
 def with_overrides(params: VehicleParams, overrides: dict[str, Any], source: str) -> VehicleParams:
     """A copy of ``params`` with dotted-key overrides (``{"mass.mass_kg": 0.4}``), revalidated."""
-    table = schema.as_table(params)
+    table = schema.as_table(params, omit_none=True)
     for key, value in overrides.items():
         node = table
         *parents, leaf = key.split(".")

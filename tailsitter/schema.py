@@ -204,10 +204,19 @@ def build(cls: type[T], table: Mapping[str, Any], *, prefix: str = "") -> T:
         raise
 
 
-def as_table(obj: Any) -> Any:
-    """The inverse of :func:`build`: a dataclass as plain TOML-able values."""
+def as_table(obj: Any, *, omit_none: bool = False) -> Any:
+    """The inverse of :func:`build`: a dataclass as plain TOML-able values.
+
+    With ``omit_none`` a field whose value is None (an optional table or key left out) is
+    left out of its table, as TOML has no null: :func:`build` gives it its default again.
+    """
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: as_table(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.init}
+        values = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj) if f.init}
+        return {
+            name: as_table(value, omit_none=omit_none)
+            for name, value in values.items()
+            if not (omit_none and value is None)
+        }
     if isinstance(obj, Settings):
         table: dict[str, Any] = {}
         for key, value in obj:
@@ -218,7 +227,7 @@ def as_table(obj: Any) -> Any:
             node[leaf] = list(value) if isinstance(value, tuple) else value
         return table
     if isinstance(obj, tuple):
-        return [as_table(v) for v in obj]
+        return [as_table(v, omit_none=omit_none) for v in obj]
     return obj
 
 
