@@ -286,6 +286,8 @@ def _run_in(
         "real_time_factor": flown.simulated_s / flown.wall_s if flown.wall_s > 0 else math.inf,
         "tracking": summary.tracking_metrics(flown.columns, _segments(scenario)),
     }
+    if estimation := summary.estimation_metrics(flown.columns):
+        result["estimation"] = estimation
     errors: list[str] = []
     if writer is not None:
         assert folder is not None
@@ -396,6 +398,8 @@ def _build_mujoco(scenario: Scenario, params: VehicleParams) -> tuple[Simulator,
             section=section_curves(scenario.simulation.sections, reynolds=scenario.plant_reynolds),
             wind_ned_m_s=scenario.simulation.wind_ned_m_s,
             backend=scenario.simulation.backend,
+            wind=scenario.wind,
+            seed=scenario.simulation.seed,
         )
         return sim, build_policy(scenario, params)
 

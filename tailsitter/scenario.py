@@ -76,6 +76,23 @@ The schema, table by table (every key optional unless marked required)::
     [controller.transitions]       # the strip model's flight regimes (TransitionManeuvers)
     crossing_pitch_rate_rad_s = 1.25, throw_fraction = 0.9, alpha_limit_deg = 9.0, ...
 
+    [wind]                         # moving air (aero = "full" only); tailsitter/wind.py
+    speed_6m_m_s = 2.0             # mean wind at 6 m (the standard's W20), blowing from ...
+    from_deg = 0.0                 # ... this azimuth, clockwise from north
+    profile = "log"                # "uniform", "log" or "power" shear (roughness_m, power_exponent)
+    turbulence = "dryden"          # or "none": MIL-F-8785C low-altitude, from speed_6m_m_s
+    turbulence_altitude_m = 10.0   # where its intensities and scale lengths are taken
+    turbulence_airspeed_m_s = 2.0  # frozen-turbulence speed; default the mean wind (>= 1 m/s)
+    [[wind.gusts]]                 # 1-cosine gusts (MIL-F-8785C Sec. 3.7.4)
+    start_s = 20.0, velocity_ned_m_s = [3, 0, 0], length_m = 10.0, penetration_speed_m_s = 5.0
+    hold_s = 0.0                   # then it dies away again; default inf (it stays)
+
+    [sensors]                      # the vehicle file's [sensors] (IMU, GNSS, barometer, magnetometer)
+    enabled = true                 # sample and record them, and run the estimator beside the truth
+    [controller]
+    state_source = "estimate"      # what the controller is given: "truth" (default) or the
+                                   # estimator's state (needs sensors; turns them on)
+
     [record]
     rate_hz = 100.0                # default: every control tick
     rerun = true, csv = true, plot = true
@@ -102,6 +119,7 @@ from tailsitter.params import VehicleParams, load_vehicle, with_overrides
 from tailsitter.paths import LongitudinalPath, path_from_tables
 from tailsitter.state import InitialState
 from tailsitter.waypoints import Waypoint, WaypointSchedule
+from tailsitter.wind import WindField
 
 
 @dataclasses.dataclass(frozen=True)
@@ -322,6 +340,12 @@ class ControllerSpec:
     altitude: AltitudeGains = DEFAULT_ALTITUDE
     trajectory: TrajectoryDesign = TrajectoryDesign()
     transitions: TransitionManeuvers = DEFAULT_TRANSITIONS
+    state_source: Literal["truth", "estimate"] = "truth"
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorsSpec:
+    enabled: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -358,6 +382,8 @@ class Scenario:
     reference: ReferenceSpec = ReferenceSpec()
     record: RecordSpec = RecordSpec()
     model_error: ModelErrorSpec = ModelErrorSpec()
+    wind: WindField = WindField()
+    sensors: SensorsSpec = SensorsSpec()
     source: str = ""  # the file it was read from (set by the loader, not a key of the file)
 
     def __post_init__(self) -> None:
@@ -368,6 +394,17 @@ class Scenario:
         if any(self.simulation.wind_ned_m_s) and self.simulation.aero != "full":
             raise FieldError(
                 "simulation.wind_ned_m_s", 'wind needs aero = "full" (the hover model has no freestream)'
+            )
+        if not self.wind.is_still and self.simulation.aero != "full":
+            key = "wind.speed_6m_m_s" if self.wind.speed_6m_m_s else "wind.gusts"
+            raise FieldError(key, 'wind needs aero = "full" (the hover model has no freestream)')
+        if self.wind.turbulence == "dryden" and self.wind.speed_6m_m_s == 0.0:
+            raise FieldError(
+                "wind.turbulence", "Dryden's intensities scale with wind.speed_6m_m_s: set it > 0"
+            )
+        if self.controller.state_source == "estimate" and self.simulation.plant != "mujoco":
+            raise FieldError(
+                "controller.state_source", 'the estimator flies the 6-DOF plant only (plant = "mujoco")'
             )
         if self.simulation.plant == "longitudinal" and self.model_error != ModelErrorSpec():
             raise FieldError(
@@ -382,10 +419,12 @@ class Scenario:
                 '"strip_model" inverts the full-envelope loads; needs simulation.aero = "full" '
                 'and plant = "mujoco"',
             )
-        if strip and any(self.simulation.wind_ned_m_s):
+        if strip and (any(self.simulation.wind_ned_m_s) or self.wind.speed_6m_m_s):
+            # A gust is allowed: the generator plans in still air and meets it as a disturbance.
             raise FieldError(
-                "simulation.wind_ned_m_s",
-                '"strip_model" inverts the loads in still air; fly it without wind for now',
+                "simulation.wind_ned_m_s" if any(self.simulation.wind_ned_m_s) else "wind.speed_6m_m_s",
+                '"strip_model" inverts the loads in still air; fly it without a mean wind '
+                "(gusts are flown as disturbances)",
             )
         t = self.controller.trajectory
         if self.controller.kind == "trajectory" and not strip:
@@ -420,6 +459,11 @@ class Scenario:
             ratio = self.controller.rate_hz / self.record.rate_hz
             if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
                 raise FieldError("record.rate_hz", "must divide the control rate")
+
+    @property
+    def uses_sensors(self) -> bool:
+        """Sensors sampled (and the estimator run): asked for, or needed by the controller."""
+        return self.sensors.enabled or self.controller.state_source == "estimate"
 
     @property
     def record_every(self) -> int:

@@ -23,9 +23,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
+
+from tailsitter import schema
+from tailsitter.seeding import stream
 
 FT = 0.3048  # m per ft
 LOW_ALTITUDE_RANGE_FT = (10.0, 1000.0)  # MIL-F-8785C's low-altitude model, clamped to it
@@ -64,7 +68,13 @@ class DrydenTurbulence:
     """A seeded Dryden generator, stepped at a fixed ``dt_s`` (exact discretisation, see the
     module docstring); starts in its stationary distribution."""
 
-    def __init__(self, parameters: DrydenParameters, airspeed_m_s: float, dt_s: float, seed: int):
+    def __init__(
+        self,
+        parameters: DrydenParameters,
+        airspeed_m_s: float,
+        dt_s: float,
+        seed: int | np.random.Generator,
+    ):
         if airspeed_m_s <= 0.0:
             raise ValueError(f"the airspeed must be > 0 (frozen turbulence), got {airspeed_m_s}")
         if dt_s <= 0.0:
@@ -195,3 +205,132 @@ def power_profile(
     if height_m <= 0.0:
         return 0.0
     return wind_ref_m_s * float((height_m / ref_height_m) ** exponent)
+
+
+@dataclasses.dataclass(frozen=True)
+class Gust:
+    """A discrete 1-cosine gust (MIL-F-8785C Sec. 3.7.4) met at ``start_s``: it builds to
+    ``velocity_ned_m_s`` over ``length_m`` flown through it at ``penetration_speed_m_s`` (the
+    vehicle's speed relative to the gust front, taken as constant), holds for ``hold_s`` and
+    dies away the same way (``hold_s = 0``: the full 1-cosine; ``inf``, the default: it stays,
+    as the standard defines it)."""
+
+    start_s: float = schema.spec(ge=0.0)
+    velocity_ned_m_s: tuple[float, float, float] = schema.spec(ge=-20.0, le=20.0)
+    length_m: float = schema.spec(gt=0.0, le=1000.0)
+    penetration_speed_m_s: float = schema.spec(gt=0.0, le=50.0)
+    hold_s: float = schema.spec(math.inf, ge=0.0)
+
+    def scale(self, time_s: float) -> float:
+        """The fraction of the gust's velocity blowing at ``time_s``, in [0, 1]."""
+        x = (time_s - self.start_s) * self.penetration_speed_m_s
+        rise = one_cosine_gust(x, 1.0, self.length_m)
+        if math.isinf(self.hold_s):
+            return rise
+        fall_x = x - self.length_m - self.hold_s * self.penetration_speed_m_s
+        return rise - one_cosine_gust(fall_x, 1.0, self.length_m)
+
+
+@dataclasses.dataclass(frozen=True)
+class WindField:
+    """The moving air of a run (the scenario's ``[wind]`` table): a mean wind with a shear
+    profile, Dryden turbulence and discrete gusts, summed, NED, m/s.
+
+    - The mean wind blows *from* ``from_deg`` (clockwise from north) at ``speed_6m_m_s`` at
+      6 m (20 ft, the standard's W20), at other heights by ``profile``: ``"uniform"``,
+      ``"log"`` (:func:`log_profile`, roughness ``roughness_m``, default 0.15 ft, the
+      standard's value for the terminal phases) or ``"power"`` (:func:`power_profile`
+      referred to 6 m, exponent ``power_exponent``).
+    - ``turbulence = "dryden"``: :class:`DrydenTurbulence` with the low-altitude intensities
+      and scale lengths of ``speed_6m_m_s`` at ``turbulence_altitude_m`` (one altitude for the
+      run: a tailsitter's hover spans a few metres of it), frozen turbulence carried past at
+      ``turbulence_airspeed_m_s`` (default: the mean wind at 6 m, at least 1 m/s: a hovering
+      vehicle's airspeed is the wind's), advanced every ``turbulence_step_s``. Its u is along
+      the mean wind (toward where it blows), v to the right of that, w up. The rotational
+      components (MIL-F-8785C's p_g, q_g, r_g) are left out: they are defined for forward
+      flight along the body x axis with the span small against the scale lengths, and
+      neither holds in hover.
+    """
+
+    speed_6m_m_s: float = schema.spec(0.0, ge=0.0, le=30.0)
+    from_deg: float = schema.spec(0.0, ge=-360.0, le=360.0)
+    profile: Literal["uniform", "log", "power"] = "uniform"
+    roughness_m: float = schema.spec(0.15 * FT, gt=0.0, lt=6.0)
+    power_exponent: float = schema.spec(1.0 / 7.0, gt=0.0, le=1.0)
+    turbulence: Literal["none", "dryden"] = "none"
+    turbulence_altitude_m: float = schema.spec(10.0, gt=0.0, le=300.0)
+    turbulence_airspeed_m_s: float | None = schema.spec(None, gt=0.0, le=100.0)
+    turbulence_step_s: float = schema.spec(0.01, gt=0.0, le=1.0)
+    gusts: tuple[Gust, ...] = ()
+
+    @property
+    def is_still(self) -> bool:
+        """No air moves anywhere, ever."""
+        return self.speed_6m_m_s == 0.0 and not self.gusts
+
+    @property
+    def frozen_speed_m_s(self) -> float:
+        """The speed the turbulence is carried past the vehicle at (T = L / V), m/s."""
+        if self.turbulence_airspeed_m_s is not None:
+            return self.turbulence_airspeed_m_s
+        return max(self.speed_6m_m_s, 1.0)
+
+    def mean_ned_m_s(self, height_m: float) -> NDArray[np.float64]:
+        """The sheared mean wind at ``height_m`` above the ground, NED, m/s."""
+        if self.profile == "log":
+            speed = log_profile(height_m, self.speed_6m_m_s, ref_height_m=6.096, roughness_m=self.roughness_m)
+        elif self.profile == "power":
+            speed = power_profile(
+                height_m, self.speed_6m_m_s, ref_height_m=6.096, exponent=self.power_exponent
+            )
+        else:
+            speed = self.speed_6m_m_s
+        heading = math.radians(self.from_deg)  # toward is the opposite way (exact at 0, 90 deg)
+        return -speed * np.array([math.cos(heading), math.sin(heading), 0.0])
+
+
+class WindSampler:
+    """A :class:`WindField` over one run, with a steady uniform wind added: :meth:`at`.
+
+    Stateful only through the turbulence, which advances on its own fixed step (to the last
+    whole step at or before the time asked; times must not go back), so the air does not
+    depend on how often it is asked. Seeded by :func:`tailsitter.seeding.stream`
+    (``"wind.dryden"``), so no other random part of a run changes it.
+    """
+
+    def __init__(
+        self, field: WindField, seed: int, steady_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    ):
+        self.field = field
+        self._seed = seed
+        self._steady = np.array(steady_ned_m_s, dtype=float)
+        self.reset()
+
+    def reset(self) -> None:
+        f = self.field
+        self._steps = 0
+        self._turbulence: DrydenTurbulence | None = None
+        self._axes = np.zeros((3, 3))
+        if f.turbulence == "dryden" and f.speed_6m_m_s > 0.0:
+            parameters = DrydenParameters.low_altitude(f.turbulence_altitude_m, f.speed_6m_m_s)
+            rng = stream(self._seed, "wind.dryden")
+            self._turbulence = DrydenTurbulence(parameters, f.frozen_speed_m_s, f.turbulence_step_s, rng)
+            heading = math.radians(f.from_deg)
+            c, s = -math.cos(heading), -math.sin(heading)  # toward where it blows
+            # Columns: u along the mean wind, v to its right, w up (NED down is -w).
+            self._axes = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, -1.0]])
+        self._uvw = self._turbulence.current() if self._turbulence is not None else (0.0, 0.0, 0.0)
+
+    def at(self, time_s: float, position_ned_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The air's velocity at ``time_s`` and ``position_ned_m`` (height -down), NED, m/s."""
+        f = self.field
+        wind = self._steady + f.mean_ned_m_s(-float(position_ned_m[2]))
+        if self._turbulence is not None:
+            target = math.floor(time_s / f.turbulence_step_s + 1e-9)
+            while self._steps < target:
+                self._uvw = self._turbulence.step()
+                self._steps += 1
+            wind = wind + self._axes @ np.array(self._uvw)
+        for gust in f.gusts:
+            wind = wind + gust.scale(time_s) * np.array(gust.velocity_ned_m_s)
+        return wind

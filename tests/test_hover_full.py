@@ -84,15 +84,12 @@ def test_heading_target_follows_the_air_relative_motion_ahead() -> None:
 def test_states_carry_the_wind_and_the_air_relative_velocity(pogo: VehicleParams) -> None:
     """Standing belly north (body z north, y east, x up), in a wind of 1 m/s north and 2 m/s
     east: air-relative velocity (-1, -2, 0) NED, i.e. (u, v, w) = (0, -2, -1) in body axes. The
-    hover model has no freestream: its states report no wind."""
+    hover model has no freestream: it refuses wind rather than ignore it."""
     state = Simulator(pogo, aero="full", wind_ned_m_s=(1.0, 2.0, 0.0)).state()
     assert state.wind_ned_m_s.tolist() == [1.0, 2.0, 0.0]
     assert state.air_velocity_body_m_s == pytest.approx([0.0, -2.0, -1.0], abs=1e-9)
-    assert Simulator(pogo, aero="hover", wind_ned_m_s=(1.0, 2.0, 0.0)).state().wind_ned_m_s.tolist() == [
-        0,
-        0,
-        0,
-    ]
+    with pytest.raises(ValueError, match="no freestream"):
+        Simulator(pogo, aero="hover", wind_ned_m_s=(1.0, 2.0, 0.0))
 
 
 def test_position_integral_integrates_and_freezes_at_the_tilt_limit() -> None:

@@ -14,6 +14,7 @@ from tailsitter import quaternion as quat
 from tailsitter.aero.sections import section_curves
 from tailsitter.control.registry import build_policy
 from tailsitter.control.trajectory_policy import TrajectoryController, figure7_controller
+from tailsitter.runner import check_flight
 from tailsitter.scenario import builtin_scenarios, load_scenario
 
 FIG4 = next(p for p in builtin_scenarios() if p.stem == "fig4_hover")
@@ -224,3 +225,67 @@ def test_implausible_runs_are_refused_with_their_reason() -> None:
 def test_a_vehicle_value_from_set_is_blamed_on_set() -> None:
     with pytest.raises(InputError, match=r"^--set: vehicle.overrides.mass.inertia_kg_m2: "):
         load_scenario("fig4_hover", ["vehicle.overrides.mass.inertia_kg_m2=[18000, 170000, 170000]"])
+
+
+def _gust(length_m: float) -> str:
+    return (
+        f"wind.gusts=[{{start_s = 1.0, velocity_ned_m_s = [1, 0, 0], length_m = {length_m}, "
+        "penetration_speed_m_s = 2.0}]"
+    )
+
+
+def test_wind_keys_are_validated_and_need_a_freestream() -> None:
+    """[wind] is checked like every table: the hover model has no freestream (so wind there
+    is refused, not ignored), Dryden needs a mean wind to scale from, a gust needs a length,
+    the strip-model generator flies no mean wind (a gust it meets as a disturbance); a good
+    [wind] table loads."""
+    full = ["simulation.aero=full"]
+    with pytest.raises(InputError, match=r"^--set: wind\.speed_6m_m_s: wind needs aero"):
+        load_scenario(FIG4, ["wind.speed_6m_m_s=2.0"])
+    with pytest.raises(InputError, match=r"^--set: wind\.gusts: wind needs aero"):
+        load_scenario(
+            FIG4,
+            [_gust(5.0)],
+        )
+    with pytest.raises(
+        InputError, match=r"wind\.turbulence: Dryden's intensities scale with wind\.speed_6m_m_s"
+    ):
+        load_scenario(FIG4, [*full, "wind.turbulence=dryden"])
+    with pytest.raises(InputError, match=r"wind\.gusts\[0\]\.length_m: expected a number > 0"):
+        load_scenario(
+            FIG4,
+            [
+                *full,
+                _gust(0.0),
+            ],
+        )
+    with pytest.raises(InputError, match=r"wind\.speeed_6m_m_s: unknown key; expected one of: from_deg"):
+        load_scenario(FIG4, [*full, "wind.speeed_6m_m_s=1.0"])
+    with pytest.raises(InputError, match=r"wind\.profile: expected one of 'uniform', 'log', 'power'"):
+        load_scenario(FIG4, [*full, "wind.profile=exponential"])
+    with pytest.raises(
+        InputError, match=r"^--set: wind\.speed_6m_m_s: \"strip_model\" inverts the loads in still air"
+    ):
+        load_scenario("fig7_transition_6dof", ["wind.speed_6m_m_s=1.0"])
+    windy = load_scenario("hover_turbulence")
+    assert windy.wind.turbulence == "dryden"
+    assert windy.wind.speed_6m_m_s > 0.0
+
+
+def test_the_estimate_needs_sensors_on_the_vehicle_and_the_6dof_plant(tmp_path: Path) -> None:
+    """state_source = "estimate" turns the sensors on; a vehicle file without [sensors]
+    cannot fly it (one line naming the key); the point-mass plant has no sensors."""
+    scenario = load_scenario(FIG4, ["controller.state_source=estimate"])
+    assert scenario.uses_sensors
+    assert not load_scenario(FIG4).uses_sensors
+    with pytest.raises(
+        InputError, match=r"controller\.state_source: the estimator flies the 6-DOF plant only"
+    ):
+        load_scenario("fig7_longitudinal", ["controller.state_source=estimate"])
+    bare = tmp_path / "bare.toml"
+    text = (Path(__file__).parents[1] / "models" / "pogo.toml").read_text()
+    bare.write_text(text[: text.index("[sensors.imu]")])
+    no_sensors = load_scenario(FIG4, [f'vehicle.model="{bare}"', "sensors.enabled=true"])
+    assert no_sensors.vehicle_params().sensors is None
+    with pytest.raises(InputError, match=r"cannot build this flight: .*has no \[sensors\] tables"):
+        check_flight(no_sensors)

@@ -4,15 +4,23 @@ the 1-cosine gust and the shear profiles by hand."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
+from tailsitter.params import VehicleParams
+from tailsitter.plant.simulator import Simulator
+from tailsitter.seeding import stream
+from tailsitter.state import Command, InitialState
 from tailsitter.wind import (
     FT,
     DrydenParameters,
     DrydenTurbulence,
+    Gust,
+    WindField,
+    WindSampler,
     dryden,
     log_profile,
     one_cosine_gust,
@@ -173,3 +181,107 @@ def test_short_steps_against_long_scale_times_stay_exact() -> None:
     x = dryden(2.0, 1e-3, airspeed_m_s=0.5, altitude_m=300.0, wind_6m_m_s=5.0, seed=1)[1]
     assert np.all(np.isfinite(x))
     assert p.length_w / 0.5 == pytest.approx(600.0)  # a scale time of ten minutes: the case in point
+
+
+# --- The wind field of a run (WindField, WindSampler) and the simulator blowing it -----------
+
+
+def test_a_gust_rises_holds_and_dies_away_by_hand() -> None:
+    """10 m long, met at 5 m/s from t = 2 s: half-way (x = 5 m) at 3 s, full from 4 s, held
+    1 s, then falling half-way at 6 s and gone from 7 s; with no hold given, it stays."""
+    gust = Gust(
+        start_s=2.0, velocity_ned_m_s=(3.0, 0.0, 0.0), length_m=10.0, penetration_speed_m_s=5.0, hold_s=1.0
+    )
+    assert [gust.scale(t) for t in (1.9, 3.0, 4.0, 4.5, 5.0, 6.0, 7.0, 9.0)] == pytest.approx(
+        [0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.0, 0.0], abs=1e-12
+    )
+    assert gust.scale(2.5) == pytest.approx(0.5 * (1.0 - math.cos(math.pi * 2.5 / 10.0)), rel=1e-12)
+    stays = dataclasses.replace(gust, hold_s=math.inf)
+    assert stays.scale(100.0) == 1.0
+
+
+def test_the_mean_wind_blows_from_its_azimuth_with_its_shear() -> None:
+    """From the north (0 deg) it blows south; from the east (90 deg), west. Log shear: the
+    given speed at 6.096 m (20 ft), ln(h / z0) / ln(20 ft / z0) elsewhere; power 1/7 likewise."""
+    north = WindField(speed_6m_m_s=2.0, from_deg=0.0)
+    assert north.mean_ned_m_s(50.0) == pytest.approx([-2.0, 0.0, 0.0], abs=1e-15)
+    east = WindField(speed_6m_m_s=2.0, from_deg=90.0, profile="log")
+    assert east.mean_ned_m_s(6.096) == pytest.approx([0.0, -2.0, 0.0], abs=1e-12)
+    z0 = 0.15 * FT
+    assert east.mean_ned_m_s(12.0)[1] == pytest.approx(
+        -2.0 * math.log(12.0 / z0) / math.log(6.096 / z0), rel=1e-12
+    )
+    power = WindField(speed_6m_m_s=2.0, profile="power")
+    assert power.mean_ned_m_s(12.192)[0] == pytest.approx(-2.0 * 2.0 ** (1.0 / 7.0), rel=1e-12)
+
+
+def test_the_sampled_turbulence_is_drydens_along_the_mean_wind() -> None:
+    """The sampler's air less the mean is the stand-alone generator's series on the same
+    stream, (along, across, up) turned into NED (to 1e-14 m/s: the sampler adds the mean that
+    the test takes away again, a rounding of a 3 m/s term); asked at 100 Hz or at
+    20 Hz, the air at the common times is the same (it advances on its own step)."""
+    field = WindField(speed_6m_m_s=3.0, from_deg=60.0, turbulence="dryden", turbulence_altitude_m=8.0)
+    sampler = WindSampler(field, seed=4)
+    slow = WindSampler(field, seed=4)
+    generator = DrydenTurbulence(DrydenParameters.low_altitude(8.0, 3.0), 3.0, 0.01, stream(4, "wind.dryden"))
+    toward = math.radians(240.0)
+    along = np.array([math.cos(toward), math.sin(toward), 0.0])
+    right = np.array([-math.sin(toward), math.cos(toward), 0.0])
+    position = np.array([0.0, 0.0, -30.0])
+    expected = [generator.current()]
+    for _ in range(500):
+        expected.append(generator.step())
+    for k in range(501):
+        gust = sampler.at(k * 0.01, position) - field.mean_ned_m_s(30.0)
+        u, v, w = expected[k]
+        assert gust == pytest.approx(u * along + v * right + np.array([0.0, 0.0, -w]), rel=0.0, abs=1e-14)
+        if k % 5 == 0:
+            assert slow.at(k * 0.01, position).tolist() == sampler.at(k * 0.01, position).tolist()
+
+
+def test_the_turbulence_stream_is_its_own() -> None:
+    """Same seed, same air; another seed, other air; and the stream is the seed's "wind.dryden"
+    one, so nothing else drawn from the seed (initial state, sensors) can change it."""
+    field = WindField(speed_6m_m_s=3.0, turbulence="dryden")
+    p = np.zeros(3)
+    runs = [[WindSampler(field, seed).at(t, p).tolist() for t in (0.0, 1.0, 2.0)] for seed in (1, 1, 2)]
+    assert runs[0] == runs[1]
+    assert runs[0] != runs[2]
+    assert stream(1, "wind.dryden").random() != stream(1, "sensors.imu").random()
+
+
+def test_a_uniform_mean_wind_flies_as_the_steady_wind(pogo: VehicleParams) -> None:
+    """3 m/s from the north with no shear is simulation.wind_ned_m_s = (-3, 0, 0): the same
+    flight, bit for bit (one wind, two ways to say it)."""
+    throttle = math.sqrt(pogo.weight_n / pogo.max_thrust_n)
+    initial = InitialState(position_ned_m=(0.0, 0.0, -20.0), on_ground=False, throttle=throttle)
+    steady = Simulator(pogo, aero="full", initial=initial, wind_ned_m_s=(-3.0, 0.0, 0.0))
+    field = Simulator(pogo, aero="full", initial=initial, wind=WindField(speed_6m_m_s=3.0, from_deg=0.0))
+    command = Command(throttle)
+    for _ in range(50):
+        a, b = steady.step(command, 10), field.step(command, 10)
+    assert a.position_ned_m.tolist() == b.position_ned_m.tolist()
+    assert a.attitude.tolist() == b.attitude.tolist()
+    assert b.wind_ned_m_s.tolist() == [-3.0, 0.0, 0.0]
+
+
+def test_a_gust_reaches_the_airframe_and_the_state(pogo: VehicleParams) -> None:
+    """Before a gust from the east the vehicle hangs still; the state then reports the gust's
+    velocity at the time it is read, and the airframe drifts with it (westward: the air moves
+    toward -east; in still air it stays put, and uncontrolled it soon tips over, so 0.5 s)."""
+    throttle = math.sqrt(pogo.weight_n / pogo.max_thrust_n)
+    initial = InitialState(position_ned_m=(0.0, 0.0, -20.0), on_ground=False, throttle=throttle)
+    gust = Gust(start_s=0.2, velocity_ned_m_s=(0.0, -3.0, 0.0), length_m=1.0, penetration_speed_m_s=5.0)
+    sim = Simulator(pogo, aero="full", initial=initial, wind=WindField(gusts=(gust,)))
+    command = Command(throttle)
+    state = sim.step(command, 100)  # t = 0.1 s
+    assert state.wind_ned_m_s.tolist() == [0.0, 0.0, 0.0]
+    for _ in range(4):
+        state = sim.step(command, 100)  # to t = 0.5 s, the gust full from 0.4 s
+    assert state.wind_ned_m_s == pytest.approx([0.0, -3.0, 0.0], abs=1e-12)
+    assert state.velocity_ned_m_s[1] < -0.1
+
+
+def test_wind_without_a_freestream_is_refused(pogo: VehicleParams) -> None:
+    with pytest.raises(ValueError, match="no freestream"):
+        Simulator(pogo, aero="hover", wind=WindField(speed_6m_m_s=1.0))

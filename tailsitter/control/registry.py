@@ -10,14 +10,18 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import numpy as np
+
 from tailsitter import quaternion as quat
 from tailsitter.aero.sections import section_curves
 from tailsitter.aero.segments import SegmentModel
+from tailsitter.avionics import Avionics
 from tailsitter.control.attitude import AttitudeGains, AttitudeHold, ControlPower
 from tailsitter.control.hover import HoverController, PositionGains
 from tailsitter.control.policy import Policy
 from tailsitter.control.trajectory import PointMass, TrajectoryGains
 from tailsitter.control.trajectory_policy import LateralGains, TrajectoryController
+from tailsitter.errors import FieldError
 from tailsitter.params import VehicleParams
 from tailsitter.scenario import AttitudeDesign, Scenario
 
@@ -136,9 +140,28 @@ BUILDERS: dict[str, Callable[[Scenario, VehicleParams], Policy]] = {
 
 
 def build_policy(scenario: Scenario, params: VehicleParams) -> Policy:
+    """The scenario's controller, behind the avionics (sensors and estimator) when the
+    scenario uses sensors (:mod:`tailsitter.avionics`)."""
     kind = scenario.controller.kind
     try:
         builder = BUILDERS[kind]
     except KeyError:
         raise KeyError(f"unknown controller kind {kind!r}; known: {', '.join(sorted(BUILDERS))}") from None
-    return builder(scenario, params)
+    policy = builder(scenario, params)
+    if not scenario.uses_sensors:
+        return policy
+    if params.sensors is None:
+        raise FieldError("sensors.enabled", f"the vehicle {params.name!r} has no [sensors] tables")
+    try:
+        params.sensors.check_rates(policy.rate_hz)
+    except FieldError as error:
+        raise FieldError(f"sensors.enabled (vehicle sensors.{error.key})", error.message) from None
+    steady = np.array(scenario.simulation.wind_ned_m_s)
+    return Avionics(
+        policy,
+        params.sensors,
+        seed=scenario.simulation.seed,
+        gravity_m_s2=params.environment.gravity_m_s2,
+        state_source=scenario.controller.state_source,
+        known_wind=lambda height_m: steady + scenario.wind.mean_ned_m_s(height_m),
+    )

@@ -37,6 +37,7 @@ from tailsitter.plant.callback import FullEnvelopeCallback, HoverAeroCallback
 from tailsitter.plant.mjcb import ChainedCallback, NativeCallback, installed
 from tailsitter.plant.model import FOOT_RADIUS_M, build_model
 from tailsitter.state import Command, InitialState, VehicleState
+from tailsitter.wind import WindField, WindSampler
 
 AeroFidelity = Literal["hover", "full", "none"]
 Backend = Literal["native", "python"]
@@ -59,8 +60,10 @@ class Simulator:
 
     ``aero="hover"`` is the paper's Sec. II model (no freestream forces, no damping);
     ``aero="full"`` the segmented wing and fins at any angle of attack
-    (:mod:`tailsitter.aero.segments`) with the given section curves (default: NACA 0012), in a
-    steady wind ``wind_ned_m_s`` (the hover model has no freestream, so no wind either);
+    (:mod:`tailsitter.aero.segments`) with the given section curves (default: NACA 0012), in
+    the air of ``wind`` (:class:`~tailsitter.wind.WindField`, its turbulence seeded by
+    ``seed``) plus a steady ``wind_ned_m_s``: sampled at the vehicle at each :meth:`step`
+    and held over its physics steps; the hover model has no freestream, so it refuses wind;
     ``aero="none"`` leaves only gravity, contacts and the propeller actuator (used to measure
     bare MuJoCo and for free-fall checks).
 
@@ -80,6 +83,8 @@ class Simulator:
         section: SectionCurves | None = None,
         wind_ned_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0),
         backend: Backend = "native",
+        wind: WindField | None = None,
+        seed: int = 0,
     ):
         if not (0.0 < timestep_s <= 0.01):
             raise ValueError(f"timestep_s must lie in (0, 0.01] s, got {timestep_s}")
@@ -99,14 +104,18 @@ class Simulator:
             self._callback = FullEnvelopeCallback(
                 self.model, self.data, self.handles, SegmentModel.from_vehicle(params, curves)
             )
-            self._callback.wind_enu = tuple(float(w) for w in frames.ned_to_enu(wind_ned_m_s))  # type: ignore[assignment]
         # What runs in mjcb_control; the Python adapter also serves surface_loads() for display.
         self._installed: ChainedCallback | NativeCallback | None = self._callback
         if aero == "hover" and backend == "native":
             kernel = native.hover_kernel(native.struct_offsets(self.model, self.data))
             self._installed, self.backend = NativeCallback(kernel.ctypes), "native"
-        # The wind the states report: the one the aerodynamics blows (none without a freestream).
-        self._wind_ned = np.array(wind_ned_m_s if aero == "full" else (0.0, 0.0, 0.0), dtype=float)
+        field = wind if wind is not None else WindField()
+        still = field.is_still and not any(wind_ned_m_s)
+        if not still and aero != "full":
+            raise ValueError(f'wind needs aero = "full" (the {aero!r} model has no freestream)')
+        # The air the aerodynamics blows and the states report (still air: none, never sampled).
+        self._wind = None if still else WindSampler(field, seed, wind_ned_m_s)
+        self._wind_ned = np.zeros(3)
         self._max_thrust = params.max_thrust_n
         self._ground = self.model.geom("ground").id
         self._feet = {self.model.geom(f"foot_{n}").id for n in ("right", "left", "dorsal", "ventral")}
@@ -155,7 +164,20 @@ class Simulator:
             d.qpos[joint] = d.ctrl[actuator]
             d.act[m.actuator_actadr[actuator]] = d.ctrl[actuator]
         mujoco.mj_forward(m, d)
+        if self._wind is not None:
+            self._wind.reset()
+            self._sample_wind()
         return self.state()
+
+    def _sample_wind(self) -> None:
+        """The wind at the vehicle now: what the next step blows and the state reports."""
+        assert self._wind is not None
+        assert isinstance(self._callback, FullEnvelopeCallback)
+        h = self.handles
+        position = frames.enu_to_ned(self.data.qpos[h.root_qpos : h.root_qpos + 3])
+        self._wind_ned = self._wind.at(self.time_s, position)
+        self._wind_ned.setflags(write=False)
+        self._callback.wind_enu = tuple(float(w) for w in frames.ned_to_enu(self._wind_ned))  # type: ignore[assignment]
 
     def _apply(self, command: Command) -> None:
         if not command.is_finite():
@@ -179,6 +201,8 @@ class Simulator:
             with installed(self._installed):
                 mujoco.mj_step(self.model, self.data, n_steps)
         self._check(start, n_steps)
+        if self._wind is not None:
+            self._sample_wind()
         return self.state()
 
     def _check(self, start_s: float, n_steps: int) -> None:
@@ -193,7 +217,7 @@ class Simulator:
             )
 
     def state(self) -> VehicleState:
-        """The vehicle state now, read from qpos, qvel and act, with the steady wind."""
+        """The vehicle state now, read from qpos, qvel and act, with the wind at the vehicle."""
         d, h = self.data, self.handles
         q = d.qpos
         thrust = self._max_thrust * float(d.act[h.thrust_act])

@@ -82,6 +82,22 @@ def tracking_metrics(
     return metrics
 
 
+def estimation_metrics(columns: Mapping[str, NDArray[np.float64]]) -> dict[str, Any]:
+    """RMS, max and final errors of the estimate against the truth (empty without an
+    estimator): position (distance, m, and its horizontal and vertical parts), speed (m/s),
+    attitude (angle, deg)."""
+    if "est_error_north_m" not in columns:
+        return {}
+    north, east, down = (columns[f"est_error_{a}_m"] for a in ("north", "east", "down"))
+    return {
+        "position_m": _stats(np.sqrt(north**2 + east**2 + down**2)),
+        "horizontal_m": _stats(np.hypot(north, east)),
+        "vertical_m": _stats(down),
+        "velocity_m_s": _stats(columns["est_error_speed_m_s"]),
+        "attitude_deg": _stats(columns["est_error_attitude_deg"]),
+    }
+
+
 def _clean(value: Any) -> Any:
     """JSON without NaN (as null) and with plain Python numbers."""
     if isinstance(value, dict):
