@@ -18,26 +18,25 @@ Decisions written here:
   ground, its position the run's origin), with the covariance it is built with.
 - An estimated state carries the estimate's position, velocity, attitude and body rates
   (gyro less its estimated bias); the surface angles, thrust and propeller speed stay the
-  plant's (servo and motor feedback). Nothing on board measures the air: the wind it carries
-  is the mean wind the flight computer was told before take-off (a forecast or a ground
-  anemometer: ``known_wind``, the scenario's steady wind and sheared mean at the estimated
-  height), never the turbulence or a gust. (Told nothing, the full-envelope hover loses the
-  Pogo in a 1.5 m/s wind: its aerodynamic feed-forward needs the air's mean motion.)
+  plant's (servo and motor feedback), and so is the wind: the state's, which is what the flight
+  computer is told (``controller.wind_knowledge``: the steady mean, or an ideal air-data
+  sensor's true air), not estimated. (Told nothing, the full-envelope hover loses the Pogo in
+  a 1.5 m/s wind: its aerodynamic feed-forward needs the air's mean motion.)
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
 
 from tailsitter import quaternion as quat
 from tailsitter.control.policy import Policy
 from tailsitter.estimation import InsEkf
+from tailsitter.plant.simulator import DivergenceError
 from tailsitter.sensors import SensorSuite, SensorSuiteSpec, TruthSample
 from tailsitter.state import Command, VehicleState
 
@@ -56,7 +55,6 @@ class Avionics:
         seed: int,
         gravity_m_s2: float,
         state_source: StateSource = "truth",
-        known_wind: Callable[[float], NDArray[np.float64]] | None = None,
     ):
         self.inner = inner
         self.state_source: StateSource = state_source
@@ -66,7 +64,6 @@ class Avionics:
         self._estimator: InsEkf | None = None
         self._previous: VehicleState | None = None
         self._telemetry: dict[str, float] = {}
-        self._known_wind = known_wind
 
     @property
     def rate_hz(self) -> float:
@@ -120,6 +117,8 @@ class Avionics:
             )
         estimator = self._estimator
         estimator.update(readings)
+        if not (np.all(np.isfinite(estimator.position_ned_m)) and np.all(np.isfinite(estimator.attitude))):
+            raise DivergenceError(f"the state estimate became non-finite at t = {time_s:.3f} s")
         seen = state if self.state_source == "truth" else self.estimated_state(state)
         command = self.inner.act(time_s, seen)
         error = estimator.error_state(truth)
@@ -140,15 +139,12 @@ class Avionics:
         e = self._estimator
         if e is None:
             raise RuntimeError("no estimate before the first tick")
-        height = -float(e.position_ned_m[2])
-        wind = self._known_wind(height) if self._known_wind is not None else np.zeros(3)
         return dataclasses.replace(
             state,
             position_ned_m=e.position_ned_m,
             velocity_ned_m_s=e.velocity_ned_m_s,
             attitude=e.attitude,
             body_rates_rad_s=e.body_rates_rad_s,
-            wind_ned_m_s=wind,
         )
 
     def telemetry(self) -> Mapping[str, float]:

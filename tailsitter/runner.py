@@ -97,7 +97,7 @@ def fly(
             state = sim.step(command, n)
             command = policy.act(state.time_s, state)
         if tick % record_every == 0:
-            log.append(state, command, {**policy.telemetry(), **sim.surface_loads()})
+            log.append(state, command, {**policy.telemetry(), **sim.surface_loads(), **sim.air()})
         if monitor is not None:
             monitor(state, log)
     return log
@@ -106,7 +106,7 @@ def fly(
 def _names(sim: Simulator, policy: Policy) -> tuple[str, ...]:
     state = sim.state()
     policy.act(state.time_s, state)  # the telemetry names are known after one evaluation
-    names = tuple(policy.telemetry()) + tuple(sim.surface_loads())
+    names = tuple(policy.telemetry()) + tuple(sim.surface_loads()) + tuple(sim.air())
     policy.reset()
     return names
 
@@ -172,8 +172,11 @@ PROGRESS_EVERY_S = 0.5  # simulated seconds between progress calls of the point-
 
 def _layout(scenario: Scenario) -> panels.Layout:
     if scenario.controller.kind == "trajectory":
-        return panels.FIG7
-    return panels.FIG4 if scenario.controller.kind == "hover" else panels.ATTITUDE
+        layout = panels.FIG7
+    else:
+        layout = panels.FIG4 if scenario.controller.kind == "hover" else panels.ATTITUDE
+    windy = not scenario.wind.is_still or any(scenario.simulation.wind_ned_m_s)
+    return panels.with_air_and_sensors(layout, wind=windy, sensors=scenario.uses_sensors)
 
 
 def _commanded_path(scenario: Scenario, origin_ned: tuple[float, float, float]) -> np.ndarray | None:
@@ -400,6 +403,7 @@ def _build_mujoco(scenario: Scenario, params: VehicleParams) -> tuple[Simulator,
             backend=scenario.simulation.backend,
             wind=scenario.wind,
             seed=scenario.simulation.seed,
+            wind_knowledge=scenario.controller.wind_knowledge,
         )
         return sim, build_policy(scenario, params)
 

@@ -56,6 +56,8 @@ The schema, table by table (every key optional unless marked required)::
     ki_per_s3 = 0.09               # position integral; default 0, or 0.1 of its bound (aero = "full")
     edge_on_speed_m_s = 1.0        # span into the air-relative motion above; default inf, or 1 (full)
     heading_rate_deg_s = 60.0      # the edge-on heading's slew
+    max_air_speed_m_s = 2.8        # pace the reference to this air-relative speed and ...
+    max_sink_m_s = 1.0             # ... this sink; default none, or 2.8 and 1.0 (full)
     [controller.altitude]          # PID in m/s^2 per m, per m s, per m/s
     kp_per_s2 = 2.25, ki_per_s3 = 0.5, kd_per_s = 2.7
 
@@ -92,6 +94,8 @@ The schema, table by table (every key optional unless marked required)::
     [controller]
     state_source = "estimate"      # what the controller is given: "truth" (default) or the
                                    # estimator's state (needs sensors; turns them on)
+    wind_knowledge = "mean"        # the wind it is told: the steady mean (default), or "measured"
+                                   # (the air itself, turbulence and gusts: ideal air data)
 
     [record]
     rate_hz = 100.0                # default: every control tick
@@ -216,9 +220,11 @@ class PositionDesign:
 
     ``ki_per_s3``: the position integral, m/s^2 per m s (below Routh-Hurwitz's
     ``w^2 (2 zeta w)``); ``edge_on_speed_m_s``: above this air-relative speed the span turns
-    into the motion (``inf``: never), the heading slewing at ``heading_rate_deg_s``. Left
-    out, both follow the aerodynamics (:meth:`integral_per_s3`, :meth:`edge_on_speed`): off
-    with the paper's hover model (its Eq. 29 exactly), on with ``aero = "full"``.
+    into the motion (``inf``: never), the heading slewing at ``heading_rate_deg_s``;
+    ``max_air_speed_m_s`` and ``max_sink_m_s``: the reference slowed to keep within them
+    (:class:`~tailsitter.control.hover.ReferencePace`). Left out, each follows the
+    aerodynamics (:meth:`integral_per_s3`, :meth:`edge_on_speed`, :meth:`pace`): off with the
+    paper's hover model (its Eq. 29 exactly), on with ``aero = "full"``.
     """
 
     natural_frequency_rad_s: float = schema.spec(0.8, gt=0.0, le=5.0)
@@ -227,6 +233,8 @@ class PositionDesign:
     ki_per_s3: float | None = schema.spec(None, ge=0.0)
     edge_on_speed_m_s: float | None = schema.spec(None, gt=0.0)
     heading_rate_deg_s: float = schema.spec(60.0, gt=0.0, le=360.0)
+    max_air_speed_m_s: float | None = schema.spec(None, gt=0.0)
+    max_sink_m_s: float | None = schema.spec(None, gt=0.0)
 
     def __post_init__(self) -> None:
         bound = self.routh_hurwitz_bound_per_s3
@@ -246,6 +254,16 @@ class PositionDesign:
             return self.ki_per_s3
         return FULL_MODEL_INTEGRAL_FRACTION * self.routh_hurwitz_bound_per_s3 if aero == "full" else 0.0
 
+    def pace(self, aero: str) -> tuple[float, float]:
+        """The reference pacing flown (max air-relative speed, max sink), m/s: each as given,
+        else none (inf) with the paper's hover model and :data:`FULL_MODEL_PACE_M_S` with
+        ``aero = "full"``."""
+        air, sink = FULL_MODEL_PACE_M_S if aero == "full" else (math.inf, math.inf)
+        return (
+            air if self.max_air_speed_m_s is None else self.max_air_speed_m_s,
+            sink if self.max_sink_m_s is None else self.max_sink_m_s,
+        )
+
     def edge_on_speed(self, aero: str) -> float:
         """The edge-on speed flown, m/s: the one given, else never (inf) with the paper's hover
         model and :data:`FULL_MODEL_EDGE_ON_SPEED_M_S` with ``aero = "full"``."""
@@ -255,6 +273,12 @@ class PositionDesign:
 
 
 # The full model's defaults for the hover position loop (see tailsitter/control/hover.py).
+# Reference pacing: edge-on, the rudder reaches its throw trimmed at 3.8 m/s of air-relative
+# speed; 1 m/s below it leaves the attitude loop room to manoeuvre and to meet turbulence.
+# Tail first the aileron keeps 0.50 of its power at 0.77 m/s of sink, 0.21 at 1.0 and none at
+# 1.14 (tailsitter.control.attitude.tail_first_sink_limit); 1.0 m/s, the other channels
+# keeping most of theirs, cuts the motor after Fig. 4's 12 m descent at 47.6 s, not 42.
+FULL_MODEL_PACE_M_S = (2.8, 1.0)
 # A tenth of the bound: with the air force fed forward the integral only trims what the model
 # misses, and there it should not cost the PD its damping (w = 0.8, zeta = 0.9: poles at
 # -0.79 and -0.33 +- 0.15j rad/s, against the PD's -0.72 +- 0.35j).
@@ -341,6 +365,7 @@ class ControllerSpec:
     trajectory: TrajectoryDesign = TrajectoryDesign()
     transitions: TransitionManeuvers = DEFAULT_TRANSITIONS
     state_source: Literal["truth", "estimate"] = "truth"
+    wind_knowledge: Literal["mean", "measured"] = "mean"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -402,10 +427,18 @@ class Scenario:
             raise FieldError(
                 "wind.turbulence", "Dryden's intensities scale with wind.speed_6m_m_s: set it > 0"
             )
-        if self.controller.state_source == "estimate" and self.simulation.plant != "mujoco":
-            raise FieldError(
-                "controller.state_source", 'the estimator flies the 6-DOF plant only (plant = "mujoco")'
-            )
+        if self.simulation.plant != "mujoco":
+            # The point-mass model flies still air on the true state (the paper's Sec. IV).
+            if self.controller.state_source == "estimate":
+                raise FieldError(
+                    "controller.state_source", 'the estimator flies the 6-DOF plant only (plant = "mujoco")'
+                )
+            if self.sensors.enabled:
+                raise FieldError(
+                    "sensors.enabled", 'the sensors fly on the 6-DOF plant only (plant = "mujoco")'
+                )
+            if not self.wind.is_still:
+                raise FieldError("wind", 'the point-mass model flies still air (plant = "mujoco" for wind)')
         if self.simulation.plant == "longitudinal" and self.model_error != ModelErrorSpec():
             raise FieldError(
                 "model_error", 'the point-mass model flies the vehicle it designs on (plant = "mujoco" only)'

@@ -31,9 +31,10 @@ class VehicleState:
     Positions and velocities in NED (m, m/s), attitude the paper's scalar-last quaternion of
     the body relative to NED, body rates (p, q, r) in rad/s, surface angles in rad (elevons
     trailing edge down positive, rudder trailing edge right positive), thrust in N and
-    propeller speed in rad/s after the motor lag. ``wind_ned_m_s`` is the air's velocity at
-    the vehicle, NED, m/s (the simulator's steady wind; zero by default): controllers see the
-    true state, so they know the air they fly in.
+    propeller speed in rad/s after the motor lag. ``wind_ned_m_s`` is the steady wind at the
+    vehicle, NED, m/s (the uniform wind and the sheared mean; zero by default): what a flight
+    computer can be told before take-off. Controllers see the true motion and that wind; the
+    turbulence and gusts they fly in are a disturbance they do not measure.
     """
 
     time_s: float

@@ -321,10 +321,15 @@ class WindSampler:
             self._axes = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, -1.0]])
         self._uvw = self._turbulence.current() if self._turbulence is not None else (0.0, 0.0, 0.0)
 
+    def mean_at(self, position_ned_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The steady part of the air at ``position_ned_m``: the uniform wind and the sheared
+        mean, without turbulence or gusts (what a flight computer can be told), NED, m/s."""
+        return self._steady + self.field.mean_ned_m_s(-float(position_ned_m[2]))
+
     def at(self, time_s: float, position_ned_m: NDArray[np.float64]) -> NDArray[np.float64]:
         """The air's velocity at ``time_s`` and ``position_ned_m`` (height -down), NED, m/s."""
         f = self.field
-        wind = self._steady + f.mean_ned_m_s(-float(position_ned_m[2]))
+        wind = self.mean_at(position_ned_m)
         if self._turbulence is not None:
             target = math.floor(time_s / f.turbulence_step_s + 1e-9)
             while self._steps < target:

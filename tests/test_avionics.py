@@ -45,11 +45,13 @@ def _state(t: float, north: float = 0.0, v_north: float = 0.0) -> VehicleState:
 def _avionics(pogo: VehicleParams, source: str = "truth", seed: int = 3) -> tuple[Avionics, Recorder]:
     inner = Recorder()
     assert pogo.sensors is not None
-    wind = np.array([0.5, 0.0, 0.0])
     avionics = Avionics(
-        inner, pogo.sensors, seed=seed, gravity_m_s2=G, state_source=source,  # type: ignore[arg-type]
-        known_wind=lambda height: wind * height,
-    )  # fmt: skip
+        inner,
+        pogo.sensors,
+        seed=seed,
+        gravity_m_s2=G,
+        state_source=source,  # type: ignore[arg-type]
+    )
     return avionics, inner
 
 
@@ -82,8 +84,7 @@ def test_the_controller_sees_truth_or_the_estimate(pogo: VehicleParams) -> None:
     assert seen.body_rates_rad_s.tolist() == estimator.body_rates_rad_s.tolist()
     assert (seen.elevon_left_rad, seen.elevon_right_rad, seen.rudder_rad) == (0.01, -0.02, 0.03)
     assert (seen.thrust_n, seen.propeller_speed_rad_s) == (3.0, 700.0)
-    height = -float(estimator.position_ned_m[2])
-    assert seen.wind_ned_m_s == pytest.approx([0.5 * height, 0.0, 0.0], rel=1e-12)
+    assert seen.wind_ned_m_s.tolist() == [1.0, 2.0, 0.0]
 
 
 def test_telemetry_holds_readings_estimate_and_errors_with_fixed_names(pogo: VehicleParams) -> None:

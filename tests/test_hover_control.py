@@ -23,6 +23,7 @@ from tailsitter.control.hover import (
     AltitudeGains,
     HoverController,
     PositionGains,
+    ReferencePace,
     desired_attitude,
     position_correction,
     tilt_of,
@@ -403,3 +404,26 @@ def test_attitude_integral_action(pogo: VehicleParams, attitude_gains: AttitudeG
     for _ in range(100_000):
         last = ctl(state, desired).delta_e_rad
     assert last - first == pytest.approx(-0.05 - ki[1] * e2 * 0.01, rel=1e-6)  # capped
+
+
+def test_reference_pace_by_hand() -> None:
+    """The largest r in [0, 1] with |r v - w| <= 2.8 m/s and r v_d - w_d <= 1 m/s, for a
+    3.5 m/s leg north: still air 2.8 / 3.5 = 0.8; a 1 m/s tailwind lets it fly the whole
+    schedule (3.5 - 1 = 2.5); a 1 m/s headwind 1.8 / 3.5; a 2 m/s crosswind
+    sqrt(2.8^2 - 2^2) / 3.5; a 3 m/s crosswind alone exceeds the limit: hold (r = 0, the
+    nearest). A 2.8 m/s descent: 1 / 2.8, in a 0.5 m/s updraft (0.5 m/s of the sink is the
+    air's) 0.5 / 2.8. Without limits, 1."""
+    pace = ReferencePace(2.8, 1.0)
+    north = np.array([3.5, 0.0, 0.0])
+    assert pace.rate(north, np.zeros(3)) == pytest.approx(0.8, rel=1e-12)
+    assert pace.rate(north, np.array([1.0, 0.0, 0.0])) == 1.0
+    assert pace.rate(north, np.array([-1.0, 0.0, 0.0])) == pytest.approx(1.8 / 3.5, rel=1e-12)
+    assert pace.rate(north, np.array([0.0, 2.0, 0.0])) == pytest.approx(
+        math.sqrt(2.8**2 - 4.0) / 3.5, rel=1e-12
+    )
+    assert pace.rate(north, np.array([0.0, 3.0, 0.0])) == 0.0
+    down = np.array([0.0, 0.0, 2.8])
+    assert pace.rate(down, np.zeros(3)) == pytest.approx(1.0 / 2.8, rel=1e-12)
+    assert pace.rate(down, np.array([0.0, 0.0, -0.5])) == pytest.approx(0.5 / 2.8, rel=1e-12)
+    assert ReferencePace().rate(north, np.zeros(3)) == 1.0
+    assert not ReferencePace().active

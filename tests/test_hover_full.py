@@ -146,15 +146,22 @@ def test_the_paper_hover_model_flies_fig4_as_before() -> None:
 
 
 def test_fig4_under_the_full_model(pogo: VehicleParams) -> None:
-    """Issue 9: the full model flies fig4_hover to the end and lands standing, within 0.3 m RMS
-    (measured 0.228 m). The north leg (3.5 m/s peak) is flown edge-on, right wing leading
-    (heading -90 deg), the east leg with the belly north as scheduled (already edge-on)."""
-    result = run(load_scenario("fig4_hover", FULL), None)
+    """Issue 9: the full model flies fig4_hover and lands standing, within 0.3 m RMS of its
+    paced reference (measured 0.244 m). The north leg (3.5 m/s peak) is flown edge-on, right
+    wing leading (heading -90 deg), the east leg with the belly north as scheduled (already
+    edge-on). Paced (ReferencePace, 2.8 m/s and 1.0 m/s): the legs 0.8 of their speed at
+    most, the descent (2.8 m/s peak) at 1 m/s, so it lands late: run to 50 s."""
+    result = run(load_scenario("fig4_hover", [*FULL, "simulation.duration_s=50"]), None)
     assert result.status == "ok", result.message
     tracking = result.summary["tracking"]["position_error_m"]
     assert tracking["rms"] <= 0.3
     c = result.columns
     t = c["time_s"]
+    lag = c["reference_lag_s"]
+    assert np.all(np.diff(lag) >= -1e-12)  # the paced clock never runs ahead
+    # The legs cost their excess speed (15 m at up to 0.8 of it: about a second each) and the
+    # descent its: 12 m at 1 m/s against a minimum-jerk 8 s, some 5 s more.
+    assert 5.0 < lag[-1] < 9.0
     north_leg = (t > 12.0) & (t < 16.0)
     assert np.abs(c["heading_cmd_rad"][north_leg] + HALF_PI).max() < 1e-9
     east_leg = (t > 22.0) & (t < 30.0)

@@ -289,3 +289,12 @@ def test_the_estimate_needs_sensors_on_the_vehicle_and_the_6dof_plant(tmp_path: 
     assert no_sensors.vehicle_params().sensors is None
     with pytest.raises(InputError, match=r"cannot build this flight: .*has no \[sensors\] tables"):
         check_flight(no_sensors)
+    with pytest.raises(InputError, match=r"sensors\.enabled: the sensors fly on the 6-DOF plant only"):
+        load_scenario("fig7_longitudinal", ["sensors.enabled=true"])
+    with pytest.raises(InputError, match=r"wind: the point-mass model flies still air"):
+        load_scenario("fig7_longitudinal", ["simulation.aero=full", "wind.speed_6m_m_s=5.0"])
+    slow_imu = load_scenario(FIG4, ["sensors.enabled=true", "vehicle.overrides.sensors.imu.rate_hz=50.0"])
+    with pytest.raises(
+        InputError, match=r"vehicle sensors\.imu\.rate_hz\): must equal the control rate 100 Hz"
+    ):
+        check_flight(slow_imu)

@@ -265,21 +265,40 @@ def test_a_uniform_mean_wind_flies_as_the_steady_wind(pogo: VehicleParams) -> No
     assert b.wind_ned_m_s.tolist() == [-3.0, 0.0, 0.0]
 
 
-def test_a_gust_reaches_the_airframe_and_the_state(pogo: VehicleParams) -> None:
-    """Before a gust from the east the vehicle hangs still; the state then reports the gust's
-    velocity at the time it is read, and the airframe drifts with it (westward: the air moves
-    toward -east; in still air it stays put, and uncontrolled it soon tips over, so 0.5 s)."""
+def test_a_gust_reaches_the_airframe_and_the_record_but_not_the_state(pogo: VehicleParams) -> None:
+    """Before a gust from the east the vehicle hangs still; then the record (``air()``) has
+    the gust's velocity at the time it is read, and the airframe drifts with it (westward:
+    the air moves toward -east; in still air it stays put, and uncontrolled it soon tips
+    over, so 0.5 s). The state's wind stays the steady one (none here): a gust is a
+    disturbance the controllers do not measure."""
     throttle = math.sqrt(pogo.weight_n / pogo.max_thrust_n)
     initial = InitialState(position_ned_m=(0.0, 0.0, -20.0), on_ground=False, throttle=throttle)
     gust = Gust(start_s=0.2, velocity_ned_m_s=(0.0, -3.0, 0.0), length_m=1.0, penetration_speed_m_s=5.0)
     sim = Simulator(pogo, aero="full", initial=initial, wind=WindField(gusts=(gust,)))
     command = Command(throttle)
-    state = sim.step(command, 100)  # t = 0.1 s
-    assert state.wind_ned_m_s.tolist() == [0.0, 0.0, 0.0]
+    sim.step(command, 100)  # t = 0.1 s
+    assert sim.air() == {"wind_north_m_s": 0.0, "wind_east_m_s": 0.0, "wind_down_m_s": 0.0}
     for _ in range(4):
         state = sim.step(command, 100)  # to t = 0.5 s, the gust full from 0.4 s
-    assert state.wind_ned_m_s == pytest.approx([0.0, -3.0, 0.0], abs=1e-12)
+    air = sim.air()
+    assert [air["wind_north_m_s"], air["wind_east_m_s"], air["wind_down_m_s"]] == pytest.approx(
+        [0.0, -3.0, 0.0], abs=1e-12
+    )
+    assert state.wind_ned_m_s.tolist() == [0.0, 0.0, 0.0]
     assert state.velocity_ned_m_s[1] < -0.1
+
+
+def test_the_state_reports_the_steady_wind_at_its_height(pogo: VehicleParams) -> None:
+    """In a sheared, turbulent wind the state carries the mean at the vehicle's height
+    (log profile, by hand) and the record the turbulent air about it."""
+    field = WindField(speed_6m_m_s=2.0, from_deg=0.0, profile="log", turbulence="dryden")
+    initial = InitialState(position_ned_m=(0.0, 0.0, -12.0), on_ground=False)
+    sim = Simulator(pogo, aero="full", initial=initial, wind=field)
+    z0 = 0.15 * FT
+    height = -float(sim.state().position_ned_m[2])
+    mean = -2.0 * math.log(height / z0) / math.log(6.096 / z0)
+    assert sim.state().wind_ned_m_s.tolist() == pytest.approx([mean, 0.0, 0.0], abs=1e-12)
+    assert sim.air()["wind_north_m_s"] != pytest.approx(mean, abs=1e-6)  # the turbulence
 
 
 def test_wind_without_a_freestream_is_refused(pogo: VehicleParams) -> None:

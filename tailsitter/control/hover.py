@@ -34,7 +34,9 @@ Decisions the paper leaves open, made here and pinned by tests:
   ``throttle = sqrt(T / T_max)`` (Eq. 1), clipped to the throttle limits.
 - **On the ground.** While the reference altitude is at or below the standing height (the
   centre of mass above the trailing-edge tips the aircraft stands on) and the aircraft is
-  within ``LANDED_MARGIN_M`` of it, the motor is cut and the altitude integral cleared:
+  within ``LANDED_MARGIN_M`` of it (or, settled there for a while, within a margin an
+  estimated altitude can meet: :meth:`HoverController._landed`), the motor is cut and the
+  altitude integral cleared:
   that is how a flight ends landed and how it waits for take-off.
 
 Over the full envelope (``aero = "full"``; each addition off by default, the registry sets
@@ -79,6 +81,18 @@ them, so the paper's hover model flies exactly the loops above):
   descending tail first; with the surfaces at zero it counts the fins' broadside drag that
   the trimmed rudder takes back (0.7 N against 0.1 N at 2 m/s edge-on) and overshot.
 
+- **Reference pacing** (``ReferencePace``, off unless a limit is given): the jet-bounded
+  surfaces set the speeds the hover can fly, edge-on translation to the rudder's throw near
+  3.8 m/s of air-relative speed (above), a tail-first descent to where the aileron reverses
+  near 1.1-1.3 m/s. A schedule that asks for more (Fig. 4's legs peak at 3.5 m/s over the
+  ground, its descent at 2.8 m/s; a wind adds or takes away) is flown slower: the reference
+  runs on its own clock ``tau``, advanced each tick by ``r dt`` with the largest ``r`` in
+  [0, 1] that keeps the reference's air-relative horizontal speed ``|r v - w|`` within
+  ``max_air_speed_m_s`` (or, where the wind alone exceeds it, the ``r`` nearest) and its
+  sink ``r v_down - w_down`` within ``max_sink_m_s``; velocity and acceleration feed-forward
+  are the schedule's times ``r`` and ``r^2``. The path is the schedule's, only later
+  (``reference_lag_s`` is recorded): give the run the time the slower flight takes.
+
 Gain design (small angles, attitude loop fast): a tilt ``phi`` accelerates the vehicle
 horizontally at ``g phi``, so ``e'' = -g (k3 e + k4 e')`` and ``k3 = w^2 / g``,
 ``k4 = 2 zeta w / g``.
@@ -110,6 +124,42 @@ from tailsitter.waypoints import HoverReference, WaypointSchedule
 
 DOWN = np.array([0.0, 0.0, 1.0])
 LANDED_MARGIN_M = 0.05  # above the standing height: touchdown, not hovering low
+SETTLED_S = 2.0  # the reference this long on the ground, ...
+SETTLED_MARGIN_M = 0.3  # ... within this of the standing height, ...
+SETTLED_SINK_M_S = 0.2  # ... and no faster than this vertically: standing (see _landed)
+
+
+@dataclasses.dataclass(frozen=True)
+class ReferencePace:
+    """Speed limits the reference is slowed to (see the module docstring), m/s; inf: none."""
+
+    max_air_speed_m_s: float = math.inf
+    max_sink_m_s: float = math.inf
+
+    @property
+    def active(self) -> bool:
+        return math.isfinite(self.max_air_speed_m_s) or math.isfinite(self.max_sink_m_s)
+
+    def rate(self, velocity_ned_m_s: NDArray[np.float64], wind_ned_m_s: NDArray[np.float64]) -> float:
+        """The largest r in [0, 1] with ``|r v_h - w_h| <= max_air_speed`` and
+        ``r v_d - w_d <= max_sink`` (the first where it can hold at all; else the r nearest
+        to holding it: ``v . w / |v|^2`` clipped, or 1 where slowing only makes it worse)."""
+        r = 1.0
+        vn, ve, vd = (float(a) for a in velocity_ned_m_s)
+        wn, we, wd = (float(a) for a in wind_ned_m_s)
+        vv = vn * vn + ve * ve
+        limit = self.max_air_speed_m_s
+        if math.isfinite(limit) and vv > 1e-12:
+            vw = vn * wn + ve * we
+            disc = vw * vw - vv * (wn * wn + we * we - limit * limit)
+            if disc < 0.0:  # never within the limit: as near it as the schedule allows
+                r = min(max(vw / vv, 0.0), 1.0)
+            else:
+                low, high = (vw - math.sqrt(disc)) / vv, (vw + math.sqrt(disc)) / vv
+                r = 1.0 if low > 1.0 else min(max(high, 0.0), 1.0)
+        if math.isfinite(self.max_sink_m_s) and vd > 1e-12:
+            r = min(r, max((self.max_sink_m_s + wd) / vd, 0.0))
+        return r
 
 
 @dataclasses.dataclass(frozen=True)
@@ -237,6 +287,7 @@ class HoverController:
         aero: SegmentModel | None = None,
         edge_on_speed_m_s: float = math.inf,
         heading_rate_rad_s: float = math.radians(60.0),
+        pace: ReferencePace | None = None,
     ):
         if not edge_on_speed_m_s > 0.0:
             raise ValueError(f"edge_on_speed_m_s must be positive, got {edge_on_speed_m_s}")
@@ -261,6 +312,7 @@ class HoverController:
         self.edge_on_speed_m_s = edge_on_speed_m_s
         self.heading_rate_rad_s = heading_rate_rad_s
         self._lead_s = 0.5 * math.pi / heading_rate_rad_s  # a quarter turn's time
+        self.pace = pace if pace is not None else ReferencePace()
         self.reset()
 
     @property
@@ -271,6 +323,9 @@ class HoverController:
         self._integral = 0.0
         self._position_integral = np.zeros(2)  # ki int(e_p), north and east, rad
         self._heading: float | None = None  # the rate-limited heading command (edge-on only)
+        self._ground_since: float | None = None  # since when the reference is on the ground
+        # The paced reference's clock (pacing only): (tau, its rate, at which time).
+        self._paced: tuple[float, float, float] | None = None
         self.attitude.reset()
         self._telemetry: dict[str, float] = {}
 
@@ -281,11 +336,11 @@ class HoverController:
         """The reference altitude, never below the standing height (where "0" means landed)."""
         return max(-float(ref.position_ned_m[2]), self._standing_height)
 
-    def _throttle(self, ref: HoverReference, state: VehicleState) -> tuple[float, float]:
-        """(throttle, commanded thrust in N) from the altitude loop."""
+    def _throttle(self, ref: HoverReference, state: VehicleState, landed: bool) -> tuple[float, float]:
+        """(throttle, commanded thrust in N) from the altitude loop; none when ``landed``."""
         g = self.altitude_gains
         wanted = -float(ref.position_ned_m[2])
-        if self._landed(ref, state):
+        if landed:
             self._integral = 0.0
             return 0.0, 0.0
         error = wanted - state.altitude_m
@@ -304,10 +359,25 @@ class HoverController:
             self._integral = min(max(self._integral, -cap), cap)
         return clipped, thrust
 
-    def _landed(self, ref: HoverReference, state: VehicleState) -> bool:
-        """Standing with the reference on the ground: the motor is cut (see :meth:`_throttle`)."""
-        wanted = -float(ref.position_ned_m[2])
-        return wanted <= self._standing_height and state.altitude_m <= self._standing_height + LANDED_MARGIN_M
+    def _landed(self, time_s: float, ref: HoverReference, state: VehicleState) -> bool:
+        """Standing with the reference on the ground: the motor is cut (see :meth:`_throttle`).
+        Standing is within ``LANDED_MARGIN_M`` of the standing height or, the reference on the
+        ground for ``SETTLED_S``, within ``SETTLED_MARGIN_M`` and sinking no faster than
+        ``SETTLED_SINK_M_S``: an estimated altitude is off by a few centimetres to decimetres,
+        and sitting on the ground the vehicle can go no lower."""
+        if -float(ref.position_ned_m[2]) > self._standing_height:
+            self._ground_since = None
+            return False
+        if self._ground_since is None:
+            self._ground_since = time_s
+        height = state.altitude_m - self._standing_height
+        if height <= LANDED_MARGIN_M:
+            return True
+        settled = (
+            time_s - self._ground_since >= SETTLED_S
+            and abs(float(state.velocity_ned_m_s[2])) < SETTLED_SINK_M_S
+        )
+        return settled and height <= SETTLED_MARGIN_M
 
     def heading_target(
         self, time_s: float, ref: HoverReference, state: VehicleState, near_rad: float
@@ -317,7 +387,9 @@ class HoverController:
         schedule's."""
         wind = state.wind_ned_m_s[:2]
         now = ref.velocity_ned_m_s[:2] - wind
-        ahead = self.schedule.reference(time_s + self._lead_s).velocity_ned_m_s[:2] - wind
+        ahead = (
+            self.schedule.reference(self._reference_time(time_s) + self._lead_s).velocity_ned_m_s[:2] - wind
+        )
         motion = ahead if float(np.hypot(*ahead)) > float(np.hypot(*now)) else now
         if float(np.hypot(*motion)) <= self.edge_on_speed_m_s:
             return ref.heading_rad
@@ -356,11 +428,33 @@ class HoverController:
             total *= g.integral_limit_rad / angle
         self._position_integral = total
 
+    def _reference_time(self, time_s: float) -> float:
+        """The paced clock at ``time_s``: advanced at the last tick's rate since it."""
+        if self._paced is None:
+            return time_s
+        tau, rate, then = self._paced
+        return tau + rate * (time_s - then)
+
+    def _paced_reference(self, time_s: float, state: VehicleState) -> HoverReference:
+        """The schedule at the paced clock, its rates scaled (module docstring). Without
+        limits, the schedule at ``time_s`` itself."""
+        if not self.pace.active:
+            return self.schedule.reference(time_s)
+        tau = self._reference_time(time_s)
+        ref = self.schedule.reference(tau)
+        r = self.pace.rate(ref.velocity_ned_m_s, state.wind_ned_m_s)
+        self._paced = (tau, r, time_s)
+        return dataclasses.replace(
+            ref,
+            velocity_ned_m_s=r * ref.velocity_ned_m_s,
+            acceleration_ned_m_s2=r * r * ref.acceleration_ned_m_s2,
+        )
+
     def act(self, time_s: float, state: VehicleState) -> Command:
-        ref = self.schedule.reference(time_s)
+        ref = self._paced_reference(time_s, state)
         position_error = state.position_ned_m - ref.position_ned_m
         velocity_error = state.velocity_ned_m_s - ref.velocity_ned_m_s
-        landed = self._landed(ref, state)
+        landed = self._landed(time_s, ref, state)
         integral = self._position_integral if self.position_gains.ki_rad_per_m_s > 0.0 else None
         phi = position_correction(
             self.position_gains, position_error, velocity_error, ref.acceleration_ned_m_s2, self._g, integral
@@ -386,7 +480,7 @@ class HoverController:
                 desired_rates_rad_s=desired_rates,
             )
         left, right = mix_elevons(out.delta_a_rad, out.delta_e_rad, self._elevon_limit)
-        throttle, thrust = self._throttle(ref, state)
+        throttle, thrust = self._throttle(ref, state, landed)
         self._telemetry = {
             "north_cmd_m": float(ref.position_ned_m[0]),
             "east_cmd_m": float(ref.position_ned_m[1]),
@@ -398,4 +492,6 @@ class HoverController:
             "thrust_cmd_n": thrust,
             "gain_scale": out.gain_scale,
         }
+        if self.pace.active:
+            self._telemetry["reference_lag_s"] = time_s - self._reference_time(time_s)
         return Command(throttle, left, right, out.delta_r_rad)

@@ -10,14 +10,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-import numpy as np
-
 from tailsitter import quaternion as quat
 from tailsitter.aero.sections import section_curves
 from tailsitter.aero.segments import SegmentModel
 from tailsitter.avionics import Avionics
 from tailsitter.control.attitude import AttitudeGains, AttitudeHold, ControlPower
-from tailsitter.control.hover import HoverController, PositionGains
+from tailsitter.control.hover import HoverController, PositionGains, ReferencePace
 from tailsitter.control.policy import Policy
 from tailsitter.control.trajectory import PointMass, TrajectoryGains
 from tailsitter.control.trajectory_policy import LateralGains, TrajectoryController
@@ -74,6 +72,7 @@ def _hover(scenario: Scenario, params: VehicleParams) -> Policy:
         aero=segment_model(scenario, params),
         edge_on_speed_m_s=c.position.edge_on_speed(aero),
         heading_rate_rad_s=math.radians(c.position.heading_rate_deg_s),
+        pace=ReferencePace(*c.position.pace(aero)),
     )
 
 
@@ -156,12 +155,10 @@ def build_policy(scenario: Scenario, params: VehicleParams) -> Policy:
         params.sensors.check_rates(policy.rate_hz)
     except FieldError as error:
         raise FieldError(f"sensors.enabled (vehicle sensors.{error.key})", error.message) from None
-    steady = np.array(scenario.simulation.wind_ned_m_s)
     return Avionics(
         policy,
         params.sensors,
         seed=scenario.simulation.seed,
         gravity_m_s2=params.environment.gravity_m_s2,
         state_source=scenario.controller.state_source,
-        known_wind=lambda height_m: steady + scenario.wind.mean_ned_m_s(height_m),
     )

@@ -195,7 +195,7 @@ def isa_slope_pa_per_m(altitude_m: float, origin_pressure_pa: float) -> float:
     """dp/dh (Pa/m, negative) of the barometer model's ISA troposphere
     ``p = p0 (1 - K h)^N`` (:func:`tailsitter.sensors.barometer.isa_pressure_pa`, ICAO Doc
     7488): ``-p0 N K (1 - K h)^(N-1)``, about -12.0 Pa/m at sea level."""
-    base = 1.0 - ISA_LAPSE_PER_M * altitude_m
+    base = max(1.0 - ISA_LAPSE_PER_M * altitude_m, 0.0)  # as isa_pressure_pa: 0 above its top
     return -origin_pressure_pa * ISA_EXPONENT * ISA_LAPSE_PER_M * float(base ** (ISA_EXPONENT - 1.0))
 
 

@@ -41,6 +41,7 @@ from tailsitter.wind import WindField, WindSampler
 
 AeroFidelity = Literal["hover", "full", "none"]
 Backend = Literal["native", "python"]
+WindKnowledge = Literal["mean", "measured"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,7 +64,9 @@ class Simulator:
     (:mod:`tailsitter.aero.segments`) with the given section curves (default: NACA 0012), in
     the air of ``wind`` (:class:`~tailsitter.wind.WindField`, its turbulence seeded by
     ``seed``) plus a steady ``wind_ned_m_s``: sampled at the vehicle at each :meth:`step`
-    and held over its physics steps; the hover model has no freestream, so it refuses wind;
+    (a control tick) and held over its physics steps, so the turbulence is sampled at the
+    control rate (100 Hz by default, against its bandwidth V / L of a few rad/s) and a gust's
+    onset to a tick; the hover model has no freestream, so it refuses wind;
     ``aero="none"`` leaves only gravity, contacts and the propeller actuator (used to measure
     bare MuJoCo and for free-fall checks).
 
@@ -85,6 +88,7 @@ class Simulator:
         backend: Backend = "native",
         wind: WindField | None = None,
         seed: int = 0,
+        wind_knowledge: WindKnowledge = "mean",
     ):
         if not (0.0 < timestep_s <= 0.01):
             raise ValueError(f"timestep_s must lie in (0, 0.01] s, got {timestep_s}")
@@ -115,7 +119,9 @@ class Simulator:
             raise ValueError(f'wind needs aero = "full" (the {aero!r} model has no freestream)')
         # The air the aerodynamics blows and the states report (still air: none, never sampled).
         self._wind = None if still else WindSampler(field, seed, wind_ned_m_s)
-        self._wind_ned = np.zeros(3)
+        self._wind_ned = np.zeros(3)  # the air at the vehicle, turbulence and gusts included
+        self._known_wind_ned = np.zeros(3)  # what the states report (wind_knowledge)
+        self.wind_knowledge: WindKnowledge = wind_knowledge
         self._max_thrust = params.max_thrust_n
         self._ground = self.model.geom("ground").id
         self._feet = {self.model.geom(f"foot_{n}").id for n in ("right", "left", "dorsal", "ventral")}
@@ -176,7 +182,10 @@ class Simulator:
         h = self.handles
         position = frames.enu_to_ned(self.data.qpos[h.root_qpos : h.root_qpos + 3])
         self._wind_ned = self._wind.at(self.time_s, position)
-        self._wind_ned.setflags(write=False)
+        self._known_wind_ned = (
+            self._wind.mean_at(position) if self.wind_knowledge == "mean" else self._wind_ned
+        )
+        self._known_wind_ned.setflags(write=False)
         self._callback.wind_enu = tuple(float(w) for w in frames.ned_to_enu(self._wind_ned))  # type: ignore[assignment]
 
     def _apply(self, command: Command) -> None:
@@ -217,7 +226,11 @@ class Simulator:
             )
 
     def state(self) -> VehicleState:
-        """The vehicle state now, read from qpos, qvel and act, with the wind at the vehicle."""
+        """The vehicle state now, read from qpos, qvel and act, with the wind the controllers
+        are told: by default (``wind_knowledge = "mean"``) the steady wind at the vehicle
+        (uniform and sheared mean, what a flight computer can be told; the turbulence and
+        gusts it flies in are not in it, they are in :meth:`air`); with ``"measured"`` the air
+        itself, as an ideal air-data sensor would measure it."""
         d, h = self.data, self.handles
         q = d.qpos
         thrust = self._max_thrust * float(d.act[h.thrust_act])
@@ -233,8 +246,16 @@ class Simulator:
             rudder_rad=float(q[h.surface_qpos[2]]),
             thrust_n=thrust,
             propeller_speed_rad_s=self.params.propeller.max_speed_rad_s * math.sqrt(fraction),
-            wind_ned_m_s=self._wind_ned,
+            wind_ned_m_s=self._known_wind_ned,
         )
+
+    def air(self) -> dict[str, float]:
+        """The air the aerodynamics blows at the vehicle now, NED, m/s, for the record (empty
+        in still air)."""
+        if self._wind is None:
+            return {}
+        north, east, down = (float(w) for w in self._wind_ned)
+        return {"wind_north_m_s": north, "wind_east_m_s": east, "wind_down_m_s": down}
 
     def ground_contact(self) -> GroundContact:
         """Whether the feet and whether any other part touch the ground (from MuJoCo's contacts)."""

@@ -119,3 +119,64 @@ FIG7 = Layout(
 )
 
 LAYOUTS = {"fig4": FIG4, "fig7": FIG7, "attitude": ATTITUDE}
+
+
+WIND = (
+    Panel(
+        "wind",
+        "air at the vehicle",
+        "m/s",
+        (
+            Series("wind_north_m_s", "north"),
+            Series("wind_east_m_s", "east"),
+            Series("wind_down_m_s", "down"),
+        ),
+    ),
+)
+
+SENSORS = (
+    Panel(
+        "north_sensed",
+        "north: truth, GNSS, estimate",
+        "m",
+        (Series("north_m", "truth"), Series("gnss_north_m", "GNSS"), Series("est_north_m", "estimate")),
+    ),
+    Panel(
+        "altitude_sensed",
+        "altitude: truth, GNSS, estimate",
+        "m",
+        (
+            Series("altitude_m", "truth"),
+            Series("gnss_down_m", "GNSS", -1.0),
+            Series("est_down_m", "estimate", -1.0),
+        ),
+    ),
+    Panel(
+        "gyro_p",
+        "roll rate p: truth, gyro",
+        "deg/s",
+        (Series("p_body_rad_s", "truth", DEG), Series("imu_gyro_p_rad_s", "gyro", DEG)),
+    ),
+    Panel(
+        "estimate_error",
+        "estimate's errors",
+        "m, deg",
+        (
+            Series("est_error_north_m", "north (m)"),
+            Series("est_error_down_m", "down (m)"),
+            Series("est_error_attitude_deg", "attitude (deg)"),
+        ),
+    ),
+)
+
+
+def with_air_and_sensors(layout: Layout, *, wind: bool, sensors: bool) -> Layout:
+    """``layout`` with a column for the air met (when it moves) and the sensors' readings
+    beside the truth and the estimate (when they run)."""
+    extra = (WIND if wind else ()) + (SENSORS if sensors else ())
+    if not extra:
+        return layout
+    title = "Air and sensors" if wind and sensors else "Air" if wind else "Sensors"
+    return dataclasses.replace(
+        layout, columns=(*layout.columns, extra), column_titles=(*layout.column_titles, title)
+    )

@@ -28,8 +28,10 @@ def isa_pressure_pa(height_m: float, origin_pressure_pa: float) -> float:
 
 
 def pressure_altitude_m(pressure_pa: float, origin_pressure_pa: float) -> float:
-    """The inverse of :func:`isa_pressure_pa`: height above the origin from pressure, m."""
-    return (1.0 - float((pressure_pa / origin_pressure_pa) ** (1.0 / ISA_EXPONENT))) / ISA_LAPSE_PER_M
+    """The inverse of :func:`isa_pressure_pa`: height above the origin from pressure, m (a
+    pressure at or below zero, which no barometer reads, maps to the model's top, 1/K)."""
+    ratio = max(pressure_pa / origin_pressure_pa, 0.0)
+    return (1.0 - float(ratio ** (1.0 / ISA_EXPONENT))) / ISA_LAPSE_PER_M
 
 
 class Barometer:

@@ -1,8 +1,10 @@
 """Sensor parameters, read from the ``[sensors]`` tables of a vehicle file (where each number
 cites its datasheet). Units in every name; densities are one-sided, per root hertz.
 
-Every rate must divide the control rate (the sensors are sampled at control ticks) and the
-GNSS latency must be a whole number of control periods: :meth:`SensorSuiteSpec.check_rates`.
+Every rate must divide the control rate (the sensors are sampled at control ticks), the
+IMU's must equal it (its truth is the mean acceleration over a control period: the
+delta-velocity a faster IMU integrates between two ticks) and the GNSS latency must be a
+whole number of control periods: :meth:`SensorSuiteSpec.check_rates`.
 """
 
 from __future__ import annotations
@@ -75,7 +77,10 @@ class SensorSuiteSpec:
     def check_rates(self, control_rate_hz: float) -> None:
         """Raise :class:`FieldError` (key relative to ``sensors``) unless every rate divides
         the control rate and the latency is a whole number of control periods."""
-        for name in ("imu", "gnss", "barometer", "magnetometer"):
+        if abs(self.imu.rate_hz - control_rate_hz) > 1e-9 * control_rate_hz:
+            # The accelerometer's truth is the mean acceleration over a control period.
+            raise FieldError("imu.rate_hz", f"must equal the control rate {control_rate_hz:g} Hz")
+        for name in ("gnss", "barometer", "magnetometer"):
             rate = getattr(self, name).rate_hz
             ratio = control_rate_hz / rate
             if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
