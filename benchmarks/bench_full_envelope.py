@@ -2,9 +2,9 @@
 
 Where the time of a ``fig7_transition_6dof`` run goes: the strip model evaluated by the
 ``mjcb_control`` callback at every physics step (1 kHz), and the trajectory policy
-(:func:`~tailsitter.control.trajectory_policy.figure7_controller`: the strip model again,
-inside its root search, and the control moments) at every control tick (100 Hz), timed in
-flight over the climb, tip-over and cruise, and shown per physics step. All figures are
+(the scenario's: the strip model again, inside its root search, and the control moments)
+at every control tick (100 Hz), timed in flight over the climb, tip-over and cruise, and
+shown per physics step; each with ``simulation.backend`` "python" and "native". All figures are
 from one run, best of ``--repeats``, as ratios against a bare ``mj_step`` measured in the
 same run.
 
@@ -22,9 +22,11 @@ from bench_hover_callback import hover_trim, mj_step_seconds
 
 from tailsitter import load_vehicle
 from tailsitter.aero.sections import section_curves
-from tailsitter.control.trajectory_policy import TrajectoryController, figure7_controller
+from tailsitter.control.registry import build_policy
+from tailsitter.control.trajectory_policy import TrajectoryController
 from tailsitter.plant.simulator import Simulator
 from tailsitter.runner import fly
+from tailsitter.scenario import load_scenario
 from tailsitter.state import Command, VehicleState
 
 FLIGHT_S = 140.0  # the policy is timed over this much of the Fig. 7 flight
@@ -68,32 +70,44 @@ def main() -> None:
     section = section_curves("naca0012")
     command, initial, _ = hover_trim(params)
 
-    def fresh(aero: str) -> Simulator:
-        sim = Simulator(params, aero=aero, section=section, initial=initial)  # type: ignore[arg-type]
+    def fresh(aero: str, backend: str = "native") -> Simulator:
+        sim = Simulator(params, aero=aero, section=section, initial=initial, backend=backend)  # type: ignore[arg-type]
         sim.step(command, 1)
         return sim
 
     bare = min(mj_step_seconds(fresh("none"), False, RESTORE_EVERY) for _ in range(args.repeats))
-    full = min(mj_step_seconds(fresh("full"), True, RESTORE_EVERY) for _ in range(args.repeats))
+    full = {
+        backend: min(
+            mj_step_seconds(fresh("full", backend), True, RESTORE_EVERY) for _ in range(args.repeats)
+        )
+        for backend in ("python", "native")
+    }
     # The policy as it flies: act() timed inside the first 140 s of the Fig. 7 flight (climb,
-    # tip-over, cruise), where each tick's root search starts from the last tick's root.
-    per_tick = []
-    for _ in range(args.repeats):
-        timed = _TimedPolicy(figure7_controller(params, section))
-        flight = Simulator(params, aero="full", section=section)
-        fly(flight, timed, FLIGHT_S)
-        per_tick.append(timed.seconds / timed.calls)
-        substeps = round(1.0 / (timed.rate_hz * flight.timestep_s))
-    act = min(per_tick) / substeps
+    # tip-over, cruise), where each tick's root search starts from the last tick's root; built
+    # from the scenario, so with the backend's strip evaluation (Python or compiled).
+    act: dict[str, float] = {}
+    for backend in ("python", "native"):
+        scenario = load_scenario("fig7_transition_6dof", [f"simulation.backend={backend}"])
+        per_tick = []
+        for _ in range(args.repeats):
+            policy = build_policy(scenario, params)
+            assert isinstance(policy, TrajectoryController)
+            timed = _TimedPolicy(policy)
+            flight = Simulator(params, aero="full", section=section, backend=backend)  # type: ignore[arg-type]
+            fly(flight, timed, FLIGHT_S)
+            per_tick.append(timed.seconds / timed.calls)
+            substeps = round(1.0 / (timed.rate_hz * flight.timestep_s))
+        act[backend] = min(per_tick) / substeps
     print(f"mujoco {mujoco.__version__}, 1 kHz physics, 100 Hz policy, best of {args.repeats}")
-    rows = (
-        ("bare mj_step (no callback)", bare),
-        ("mj_step + full-envelope callback", full),
-        ("trajectory policy, per physics step", act),
-        ("fig7_transition_6dof step (sum)", full + act),
-    )
+    rows = [("bare mj_step (no callback)", bare)]
+    for backend in ("python", "native"):
+        rows += [
+            (f"mj_step + full-envelope callback, {backend}", full[backend]),
+            (f"trajectory policy per physics step, {backend}", act[backend]),
+            (f"fig7_transition_6dof step (sum), {backend}", full[backend] + act[backend]),
+        ]
     for label, seconds in rows:
-        print(f"  {label:38s} {seconds * 1e6:8.2f} us/step   {seconds / bare:6.1f} x bare")
+        print(f"  {label:48s} {seconds * 1e6:8.2f} us/step   {seconds / bare:6.1f} x bare")
 
 
 if __name__ == "__main__":

@@ -437,8 +437,9 @@ class Scenario:
                 raise FieldError(
                     "sensors.enabled", 'the sensors fly on the 6-DOF plant only (plant = "mujoco")'
                 )
-            if not self.wind.is_still:
-                raise FieldError("wind", 'the point-mass model flies still air (plant = "mujoco" for wind)')
+            if not self.wind.is_still or any(self.simulation.wind_ned_m_s):
+                key = "wind" if not self.wind.is_still else "simulation.wind_ned_m_s"
+                raise FieldError(key, 'the point-mass model flies still air (plant = "mujoco" for wind)')
         if self.simulation.plant == "longitudinal" and self.model_error != ModelErrorSpec():
             raise FieldError(
                 "model_error", 'the point-mass model flies the vehicle it designs on (plant = "mujoco" only)'

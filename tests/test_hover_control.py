@@ -20,6 +20,7 @@ from tailsitter.control.attitude import (
     propeller_trim,
 )
 from tailsitter.control.hover import (
+    MIN_PACE,
     AltitudeGains,
     HoverController,
     PositionGains,
@@ -29,10 +30,12 @@ from tailsitter.control.hover import (
     tilt_of,
 )
 from tailsitter.control.policy import substeps
+from tailsitter.control.registry import build_policy
 from tailsitter.errors import FieldError
 from tailsitter.plant.simulator import Simulator
 from tailsitter.recording.log import FlightLog
 from tailsitter.runner import fly
+from tailsitter.scenario import load_scenario
 from tailsitter.state import InitialState, VehicleState
 from tailsitter.waypoints import Waypoint, WaypointSchedule
 
@@ -410,9 +413,9 @@ def test_reference_pace_by_hand() -> None:
     """The largest r in [0, 1] with |r v - w| <= 2.8 m/s and r v_d - w_d <= 1 m/s, for a
     3.5 m/s leg north: still air 2.8 / 3.5 = 0.8; a 1 m/s tailwind lets it fly the whole
     schedule (3.5 - 1 = 2.5); a 1 m/s headwind 1.8 / 3.5; a 2 m/s crosswind
-    sqrt(2.8^2 - 2^2) / 3.5; a 3 m/s crosswind alone exceeds the limit: hold (r = 0, the
-    nearest). A 2.8 m/s descent: 1 / 2.8, in a 0.5 m/s updraft (0.5 m/s of the sink is the
-    air's) 0.5 / 2.8. Without limits, 1."""
+    sqrt(2.8^2 - 2^2) / 3.5; a 3 m/s crosswind alone exceeds the limit: the nearest r is 0,
+    floored at MIN_PACE (0.2), so the schedule goes on. A 2.8 m/s descent: 1 / 2.8, in a
+    0.3 m/s updraft (0.3 m/s of the sink is the air's) 0.7 / 2.8. Without limits, 1."""
     pace = ReferencePace(2.8, 1.0)
     north = np.array([3.5, 0.0, 0.0])
     assert pace.rate(north, np.zeros(3)) == pytest.approx(0.8, rel=1e-12)
@@ -421,9 +424,71 @@ def test_reference_pace_by_hand() -> None:
     assert pace.rate(north, np.array([0.0, 2.0, 0.0])) == pytest.approx(
         math.sqrt(2.8**2 - 4.0) / 3.5, rel=1e-12
     )
-    assert pace.rate(north, np.array([0.0, 3.0, 0.0])) == 0.0
+    assert pace.rate(north, np.array([0.0, 3.0, 0.0])) == MIN_PACE == 0.2
     down = np.array([0.0, 0.0, 2.8])
     assert pace.rate(down, np.zeros(3)) == pytest.approx(1.0 / 2.8, rel=1e-12)
-    assert pace.rate(down, np.array([0.0, 0.0, -0.5])) == pytest.approx(0.5 / 2.8, rel=1e-12)
+    assert pace.rate(down, np.array([0.0, 0.0, -0.3])) == pytest.approx(0.7 / 2.8, rel=1e-12)
     assert ReferencePace().rate(north, np.zeros(3)) == 1.0
     assert not ReferencePace().active
+
+
+def test_the_paced_feed_forward_is_the_paced_velocitys_derivative() -> None:
+    """Along Fig. 4's paced north leg the reference's acceleration is d/dt (r v(tau)): by a
+    central difference of the velocity it reports, to the difference's own error (r' lags a
+    tick: about 1e-2 m/s^2 where r moves fastest), away from the kinks where the limit starts
+    and stops binding. The former r^2 a alone was 1 m/s^2 off while it binds."""
+    scenario = load_scenario("fig4_hover", ["simulation.aero=full"])
+    ctl = build_policy(scenario, scenario.vehicle_params())
+    assert isinstance(ctl, HoverController)
+    ctl.reset()
+    state = VehicleState(0.0, np.zeros(3), np.zeros(3), quat.vertical(0.0), np.zeros(3), 0, 0, 0, 3.4, 0)
+    velocities, accelerations, rates = [], [], []
+    for k in range(1000, 2000):  # 10 s to 20 s: the north leg
+        ref = ctl._paced_reference(k * 0.01, state)
+        velocities.append(ref.velocity_ned_m_s[0])
+        accelerations.append(ref.acceleration_ned_m_s2[0])
+        assert ctl._paced is not None
+        rates.append(ctl._paced[1])
+    v, a, r = np.array(velocities), np.array(accelerations), np.array(rates)
+    central = (v[2:] - v[:-2]) / 0.02
+    # Where the limit starts or stops binding the velocity has a kink and the acceleration a
+    # step (r^2 a to r' v): within two ticks of one the difference straddles it.
+    binding = r < 1.0
+    kinks = np.nonzero(binding[1:] != binding[:-1])[0]
+    assert len(kinks) == 2  # the leg speeds up past 2.8 m/s, and slows down below it again
+    smooth = np.ones(len(v), dtype=bool)
+    for k in kinks:
+        smooth[max(k - 2, 0) : k + 4] = False
+    assert np.max(np.abs(central - a[1:-1])[smooth[1:-1]]) < 0.03
+    assert np.max(np.abs(a)) > 0.3  # it does accelerate
+
+
+def test_landing_is_standing_or_still_near_the_ground_for_seconds() -> None:
+    """The reference on the ground (fig4 after 42 s): within 5 cm of the standing height the
+    motor is cut at once; 25 cm up (an estimated altitude's error) only after 2 s still there,
+    a tick sinking at 0.5 m/s restarting the count; with the reference aloft, never."""
+    scenario = load_scenario("fig4_hover")
+    params = scenario.vehicle_params()
+    ctl = build_policy(scenario, params)
+    assert isinstance(ctl, HoverController)
+    standing = Simulator.standing_height(params)
+
+    def at(time_s: float, height: float, sink: float = 0.0) -> bool:
+        state = VehicleState(
+            time_s, np.array([15.0, 15.0, -(standing + height)]), np.array([0.0, 0.0, sink]),
+            quat.vertical(0.0), np.zeros(3), 0, 0, 0, 3.4, 0,
+        )  # fmt: skip
+        return ctl._landed(time_s, ctl.schedule.reference(time_s), state)
+
+    ctl.reset()
+    assert at(43.0, 0.04)
+    ctl.reset()
+    assert not at(43.0, 0.25)
+    assert not at(44.0, 0.25)
+    assert not at(44.5, 0.25, sink=0.5)  # moving: the count starts again at the next still tick
+    assert not at(46.0, 0.25)
+    assert not at(47.9, 0.25)
+    assert at(48.0, 0.25)
+    assert at(48.0, 0.25)  # the same answer twice at one time
+    ctl.reset()
+    assert not at(20.0, 0.04)  # holding 10 m up: the reference is aloft

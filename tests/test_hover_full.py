@@ -147,7 +147,7 @@ def test_the_paper_hover_model_flies_fig4_as_before() -> None:
 
 def test_fig4_under_the_full_model(pogo: VehicleParams) -> None:
     """Issue 9: the full model flies fig4_hover and lands standing, within 0.3 m RMS of its
-    paced reference (measured 0.244 m). The north leg (3.5 m/s peak) is flown edge-on, right
+    paced reference (measured 0.207 m). The north leg (3.5 m/s peak) is flown edge-on, right
     wing leading (heading -90 deg), the east leg with the belly north as scheduled (already
     edge-on). Paced (ReferencePace, 2.8 m/s and 1.0 m/s): the legs 0.8 of their speed at
     most, the descent (2.8 m/s peak) at 1 m/s, so it lands late: run to 50 s."""

@@ -293,6 +293,8 @@ def test_the_estimate_needs_sensors_on_the_vehicle_and_the_6dof_plant(tmp_path: 
         load_scenario("fig7_longitudinal", ["sensors.enabled=true"])
     with pytest.raises(InputError, match=r"wind: the point-mass model flies still air"):
         load_scenario("fig7_longitudinal", ["simulation.aero=full", "wind.speed_6m_m_s=5.0"])
+    with pytest.raises(InputError, match=r"simulation\.wind_ned_m_s: the point-mass model flies still air"):
+        load_scenario("fig7_longitudinal", ["simulation.aero=full", "simulation.wind_ned_m_s=[1, 0, 0]"])
     slow_imu = load_scenario(FIG4, ["sensors.enabled=true", "vehicle.overrides.sensors.imu.rate_hz=50.0"])
     with pytest.raises(
         InputError, match=r"vehicle sensors\.imu\.rate_hz\): must equal the control rate 100 Hz"

@@ -304,3 +304,22 @@ def test_the_state_reports_the_steady_wind_at_its_height(pogo: VehicleParams) ->
 def test_wind_without_a_freestream_is_refused(pogo: VehicleParams) -> None:
     with pytest.raises(ValueError, match="no freestream"):
         Simulator(pogo, aero="hover", wind=WindField(speed_6m_m_s=1.0))
+
+
+def test_measured_wind_knowledge_reports_the_air_itself(pogo: VehicleParams) -> None:
+    """wind_knowledge = "measured" (ideal air data): the state's wind is the air the
+    aerodynamics blows, turbulence and gust included; "mean" leaves them out."""
+    field = WindField(speed_6m_m_s=2.0, turbulence="dryden")
+    initial = InitialState(position_ned_m=(0.0, 0.0, -10.0), on_ground=False)
+    measured = Simulator(pogo, aero="full", initial=initial, wind=field, wind_knowledge="measured")
+    mean = Simulator(pogo, aero="full", initial=initial, wind=field)
+    for sim in (measured, mean):
+        sim.step(Command(0.7), 50)
+    air = measured.air()
+    assert measured.state().wind_ned_m_s.tolist() == [
+        air["wind_north_m_s"],
+        air["wind_east_m_s"],
+        air["wind_down_m_s"],
+    ]
+    assert mean.state().wind_ned_m_s.tolist() == [-2.0, 0.0, 0.0]
+    assert mean.air() == air  # the same air, told differently

@@ -87,7 +87,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from tailsitter.aero.hover import flap_effectiveness, flap_moment_slope, slipstream_diameter
 from tailsitter.aero.sections import SectionCurves, beard_sigma
@@ -202,6 +202,10 @@ def vehicle_segments(params: VehicleParams) -> tuple[Segment, ...]:
     return tuple(wing + fins)
 
 
+Wrench = tuple[float, float, float, float, float, float]
+WrenchKernel = Callable[[Sequence[float], Sequence[float], Sequence[float], float, Sequence[float]], Wrench]
+
+
 @dataclasses.dataclass(frozen=True)
 class SegmentModel:
     """Everything the strip evaluation needs, resolved once per vehicle."""
@@ -218,6 +222,9 @@ class SegmentModel:
     # Each strip's numbers as one plain tuple, in the order segment_wrench unpacks them (attribute
     # lookups on 20 dataclasses per call cost a fifth of the evaluation); derived, not given.
     rows: tuple[tuple[float, ...], ...] = dataclasses.field(init=False, repr=False, compare=False)
+    # A compiled segment_wrench of this very model, bit-identical to it (None: the Python below
+    # runs; tailsitter.aero.native_strips.accelerated sets it), used when no strip forces are asked.
+    kernel: WrenchKernel | None = dataclasses.field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         rows = []
@@ -268,6 +275,8 @@ def segment_wrench(
     strip's force (3 floats, its control surface's included) is appended, for display. Plain
     floats: this runs inside the MuJoCo callback.
     """
+    if model.kernel is not None and forces_out is None:
+        return model.kernel(velocity, rates, wind, thrust_n, deflections)
     u, v, w = velocity
     p, q, r = rates
     wx, wy, wz = wind

@@ -89,8 +89,9 @@ them, so the paper's hover model flies exactly the loops above):
   runs on its own clock ``tau``, advanced each tick by ``r dt`` with the largest ``r`` in
   [0, 1] that keeps the reference's air-relative horizontal speed ``|r v - w|`` within
   ``max_air_speed_m_s`` (or, where the wind alone exceeds it, the ``r`` nearest) and its
-  sink ``r v_down - w_down`` within ``max_sink_m_s``; velocity and acceleration feed-forward
-  are the schedule's times ``r`` and ``r^2``. The path is the schedule's, only later
+  sink ``r v_down - w_down`` within ``max_sink_m_s``, and never below ``MIN_PACE``; the
+  velocity feed-forward is ``r v`` and the acceleration's its derivative, ``r^2 a + r' v``
+  (``r'`` differenced between ticks). The path is the schedule's, only later
   (``reference_lag_s`` is recorded): give the run the time the slower flight takes.
 
 Gain design (small angles, attitude loop fast): a tilt ``phi`` accelerates the vehicle
@@ -124,6 +125,7 @@ from tailsitter.waypoints import HoverReference, WaypointSchedule
 
 DOWN = np.array([0.0, 0.0, 1.0])
 LANDED_MARGIN_M = 0.05  # above the standing height: touchdown, not hovering low
+MIN_PACE = 0.2  # the paced reference's slowest rate (ReferencePace.rate)
 SETTLED_S = 2.0  # the reference this long on the ground, ...
 SETTLED_MARGIN_M = 0.3  # ... within this of the standing height, ...
 SETTLED_SINK_M_S = 0.2  # ... and no faster than this vertically: standing (see _landed)
@@ -143,7 +145,9 @@ class ReferencePace:
     def rate(self, velocity_ned_m_s: NDArray[np.float64], wind_ned_m_s: NDArray[np.float64]) -> float:
         """The largest r in [0, 1] with ``|r v_h - w_h| <= max_air_speed`` and
         ``r v_d - w_d <= max_sink`` (the first where it can hold at all; else the r nearest
-        to holding it: ``v . w / |v|^2`` clipped, or 1 where slowing only makes it worse)."""
+        to holding it: ``v . w / |v|^2`` clipped, or 1 where slowing only makes it worse),
+        never below :data:`MIN_PACE`: where the wind alone is past a limit the schedule goes
+        on, slowly, rather than stop for good (the growing lag is recorded and summarised)."""
         r = 1.0
         vn, ve, vd = (float(a) for a in velocity_ned_m_s)
         wn, we, wd = (float(a) for a in wind_ned_m_s)
@@ -159,7 +163,7 @@ class ReferencePace:
                 r = 1.0 if low > 1.0 else min(max(high, 0.0), 1.0)
         if math.isfinite(self.max_sink_m_s) and vd > 1e-12:
             r = min(r, max((self.max_sink_m_s + wd) / vd, 0.0))
-        return r
+        return max(r, MIN_PACE)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -323,7 +327,7 @@ class HoverController:
         self._integral = 0.0
         self._position_integral = np.zeros(2)  # ki int(e_p), north and east, rad
         self._heading: float | None = None  # the rate-limited heading command (edge-on only)
-        self._ground_since: float | None = None  # since when the reference is on the ground
+        self._still_since: float | None = None  # since when still near the ground, reference there
         # The paced reference's clock (pacing only): (tau, its rate, at which time).
         self._paced: tuple[float, float, float] | None = None
         self.attitude.reset()
@@ -362,22 +366,22 @@ class HoverController:
     def _landed(self, time_s: float, ref: HoverReference, state: VehicleState) -> bool:
         """Standing with the reference on the ground: the motor is cut (see :meth:`_throttle`).
         Standing is within ``LANDED_MARGIN_M`` of the standing height or, the reference on the
-        ground for ``SETTLED_S``, within ``SETTLED_MARGIN_M`` and sinking no faster than
-        ``SETTLED_SINK_M_S``: an estimated altitude is off by a few centimetres to decimetres,
-        and sitting on the ground the vehicle can go no lower."""
-        if -float(ref.position_ned_m[2]) > self._standing_height:
-            self._ground_since = None
-            return False
-        if self._ground_since is None:
-            self._ground_since = time_s
+        ground, within ``SETTLED_MARGIN_M`` of it and sinking no faster than
+        ``SETTLED_SINK_M_S`` throughout the last ``SETTLED_S``: an estimated altitude is off by
+        centimetres to decimetres, and the altitude loop, asked for the ground, cannot hold
+        the vehicle still above it for seconds (it would descend); on the ground it can go no
+        lower. Calling it twice at one time gives the same answer."""
         height = state.altitude_m - self._standing_height
+        still = abs(float(state.velocity_ned_m_s[2])) < SETTLED_SINK_M_S and height <= SETTLED_MARGIN_M
+        if -float(ref.position_ned_m[2]) > self._standing_height or not still:
+            self._still_since = None
+        elif self._still_since is None:
+            self._still_since = time_s
+        if -float(ref.position_ned_m[2]) > self._standing_height:
+            return False
         if height <= LANDED_MARGIN_M:
             return True
-        settled = (
-            time_s - self._ground_since >= SETTLED_S
-            and abs(float(state.velocity_ned_m_s[2])) < SETTLED_SINK_M_S
-        )
-        return settled and height <= SETTLED_MARGIN_M
+        return self._still_since is not None and time_s - self._still_since >= SETTLED_S
 
     def heading_target(
         self, time_s: float, ref: HoverReference, state: VehicleState, near_rad: float
@@ -387,9 +391,10 @@ class HoverController:
         schedule's."""
         wind = state.wind_ned_m_s[:2]
         now = ref.velocity_ned_m_s[:2] - wind
-        ahead = (
-            self.schedule.reference(self._reference_time(time_s) + self._lead_s).velocity_ned_m_s[:2] - wind
-        )
+        # A quarter turn's time ahead in the paced clock: at its present rate.
+        rate = 1.0 if self._paced is None else self._paced[1]
+        tau = self._reference_time(time_s)
+        ahead = rate * self.schedule.reference(tau + rate * self._lead_s).velocity_ned_m_s[:2] - wind
         motion = ahead if float(np.hypot(*ahead)) > float(np.hypot(*now)) else now
         if float(np.hypot(*motion)) <= self.edge_on_speed_m_s:
             return ref.heading_rad
@@ -443,11 +448,16 @@ class HoverController:
         tau = self._reference_time(time_s)
         ref = self.schedule.reference(tau)
         r = self.pace.rate(ref.velocity_ned_m_s, state.wind_ned_m_s)
+        previous = self._paced
+        # d/dt (r v(tau)) = r^2 a + r' v, r' by the difference since the last tick.
+        r_dot = (
+            0.0 if previous is None or time_s <= previous[2] else (r - previous[1]) / (time_s - previous[2])
+        )
         self._paced = (tau, r, time_s)
         return dataclasses.replace(
             ref,
             velocity_ned_m_s=r * ref.velocity_ned_m_s,
-            acceleration_ned_m_s2=r * r * ref.acceleration_ned_m_s2,
+            acceleration_ned_m_s2=r * r * ref.acceleration_ned_m_s2 + r_dot * ref.velocity_ned_m_s,
         )
 
     def act(self, time_s: float, state: VehicleState) -> Command:

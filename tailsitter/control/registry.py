@@ -11,6 +11,7 @@ import math
 from collections.abc import Callable
 
 from tailsitter import quaternion as quat
+from tailsitter.aero import native_strips
 from tailsitter.aero.sections import section_curves
 from tailsitter.aero.segments import SegmentModel
 from tailsitter.avionics import Avionics
@@ -25,11 +26,13 @@ from tailsitter.scenario import AttitudeDesign, Scenario
 
 
 def segment_model(scenario: Scenario, params: VehicleParams) -> SegmentModel | None:
-    """The full-envelope model the plant flies (None unless ``aero = "full"``)."""
+    """The full-envelope model the controllers design on (None unless ``aero = "full"``),
+    evaluated compiled with ``simulation.backend = "native"`` (bit-identical)."""
     sim = scenario.simulation
     if sim.aero != "full":
         return None
-    return SegmentModel.from_vehicle(params, section_curves(sim.sections, reynolds=sim.reynolds))
+    model = SegmentModel.from_vehicle(params, section_curves(sim.sections, reynolds=sim.reynolds))
+    return native_strips.accelerated(model) if sim.backend == "native" else model
 
 
 def control_power(scenario: Scenario, params: VehicleParams) -> ControlPower:
@@ -123,7 +126,7 @@ def _trajectory(scenario: Scenario, params: VehicleParams) -> Policy:
         heading_rad=math.radians(scenario.reference.path_heading_deg),
         rate_hz=c.rate_hz,
         attitude_ki=(ki[0], ki[1], ki[2]),
-        aero=SegmentModel.from_vehicle(params, section) if strip else None,
+        aero=segment_model(scenario, params) if strip else None,
         hover_gains=hover_gains,
         transitions=c.transitions,
         pitch_rate_limit_rad_s=math.inf if t.pitch_rate_limit_rad_s is None else t.pitch_rate_limit_rad_s,

@@ -175,6 +175,11 @@ def _planform_mesh(
 
 NATIVE_NUMERIC_NAME = "tailsitter_hover_aero"
 NATIVE_NUMERIC_SIZE = 18
+# The native full-envelope kernel's per-vehicle numbers (tailsitter.plant.native_full): a header,
+# the strip model's packed arrays (tailsitter.aero.native_strips.pack) and the wind; room for
+# them, the model's second numeric, filled after compiling (zeros: left alone by the kernel).
+NATIVE_STRIPS_NUMERIC_NAME = "tailsitter_strips"
+NATIVE_STRIPS_NUMERIC_SIZE = 4096
 
 
 def build_spec(params: VehicleParams, timestep_s: float = 0.001) -> mujoco.MjSpec:
@@ -276,6 +281,8 @@ def build_spec(params: VehicleParams, timestep_s: float = 0.001) -> mujoco.MjSpe
     # model's first numeric so that every copy of the model carries them; filled after compiling.
     numeric = spec.add_numeric()
     numeric.name, numeric.size = NATIVE_NUMERIC_NAME, NATIVE_NUMERIC_SIZE
+    strips = spec.add_numeric()
+    strips.name, strips.size = NATIVE_STRIPS_NUMERIC_NAME, NATIVE_STRIPS_NUMERIC_SIZE
     return spec
 
 

@@ -32,7 +32,7 @@ from tailsitter.aero.hover import HoverCoefficients
 from tailsitter.aero.sections import SectionCurves, section_curves
 from tailsitter.aero.segments import SegmentModel
 from tailsitter.params import VehicleParams
-from tailsitter.plant import native
+from tailsitter.plant import native, native_full
 from tailsitter.plant.callback import FullEnvelopeCallback, HoverAeroCallback
 from tailsitter.plant.mjcb import ChainedCallback, NativeCallback, installed
 from tailsitter.plant.model import FOOT_RADIUS_M, build_model
@@ -70,10 +70,10 @@ class Simulator:
     ``aero="none"`` leaves only gravity, contacts and the propeller actuator (used to measure
     bare MuJoCo and for free-fall checks).
 
-    ``backend="native"`` runs the hover model as a compiled callback
-    (:mod:`tailsitter.plant.native`, bit-identical to the Python one, which stays the
-    specification and ``backend="python"``); the full-envelope model has no compiled kernel
-    yet and runs in Python either way. :attr:`backend` says which one runs.
+    ``backend="native"`` runs the aerodynamics as a compiled callback
+    (:mod:`tailsitter.plant.native` for the hover model, :mod:`tailsitter.plant.native_full`
+    for the full envelope; each bit-identical to its Python adapter, which stays the
+    specification and ``backend="python"``). :attr:`backend` says which one runs.
     """
 
     def __init__(
@@ -112,6 +112,10 @@ class Simulator:
         self._installed: ChainedCallback | NativeCallback | None = self._callback
         if aero == "hover" and backend == "native":
             kernel = native.hover_kernel(native.struct_offsets(self.model, self.data))
+            self._installed, self.backend = NativeCallback(kernel.ctypes), "native"
+        elif isinstance(self._callback, FullEnvelopeCallback) and backend == "native":
+            native_full.write_numeric(self.model, self.handles, self._callback.segments)
+            kernel = native_full.full_kernel(native_full.full_offsets(self.model, self.data))
             self._installed, self.backend = NativeCallback(kernel.ctypes), "native"
         field = wind if wind is not None else WindField()
         still = field.is_still and not any(wind_ned_m_s)
@@ -187,6 +191,8 @@ class Simulator:
         )
         self._known_wind_ned.setflags(write=False)
         self._callback.wind_enu = tuple(float(w) for w in frames.ned_to_enu(self._wind_ned))  # type: ignore[assignment]
+        if self.backend == "native":
+            native_full.write_wind(self.model, self._callback.wind_enu)
 
     def _apply(self, command: Command) -> None:
         if not command.is_finite():

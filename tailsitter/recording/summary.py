@@ -49,7 +49,8 @@ def tracking_metrics(
     Position error: the distance between the vehicle and the reference, m (when the log has
     the commanded position). Attitude error: the angle of the error quaternion, deg (when it
     has eta_eps4). ``segments`` are (name, end time, s); a segment runs from the previous
-    one's end (the first from t = 0).
+    one's end (the first from t = 0). With a paced reference, how far behind its schedule it
+    ended, s (``reference_lag_s``).
     """
     time = columns["time_s"]
     errors: dict[str, NDArray[np.float64]] = {}
@@ -64,6 +65,8 @@ def tracking_metrics(
         if name in columns:
             errors[name] = columns[name]
     metrics: dict[str, Any] = {name: _stats(e) for name, e in errors.items()}
+    if "reference_lag_s" in columns:  # a paced reference (ReferencePace): how late it ran
+        metrics["reference_lag_s"] = float(columns["reference_lag_s"][-1])
     if "attitude_error_deg" in errors:
         metrics["attitude_error_deg"]["settled_s"] = settling_time(
             time, errors["attitude_error_deg"], SETTLED_DEG
