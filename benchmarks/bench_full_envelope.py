@@ -93,7 +93,7 @@ def main() -> None:
             policy = build_policy(scenario, params)
             assert isinstance(policy, TrajectoryController)
             timed = _TimedPolicy(policy)
-            flight = Simulator(params, aero="full", section=section, backend=backend)  # type: ignore[arg-type]
+            flight = Simulator(params, aero="full", section=section, backend=backend)
             fly(flight, timed, FLIGHT_S)
             per_tick.append(timed.seconds / timed.calls)
             substeps = round(1.0 / (timed.rate_hz * flight.timestep_s))

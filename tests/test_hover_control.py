@@ -457,8 +457,8 @@ def test_the_paced_feed_forward_is_the_paced_velocitys_derivative() -> None:
     kinks = np.nonzero(binding[1:] != binding[:-1])[0]
     assert len(kinks) == 2  # the leg speeds up past 2.8 m/s, and slows down below it again
     smooth = np.ones(len(v), dtype=bool)
-    for k in kinks:
-        smooth[max(k - 2, 0) : k + 4] = False
+    for kink in kinks.tolist():
+        smooth[max(kink - 2, 0) : kink + 4] = False
     assert np.max(np.abs(central - a[1:-1])[smooth[1:-1]]) < 0.03
     assert np.max(np.abs(a)) > 0.3  # it does accelerate
 
