@@ -24,9 +24,6 @@ from tailsitter import load_vehicle
 from tailsitter.aero.native_strips import NativeStrips, pack, strip_loads, strip_wrench
 from tailsitter.aero.sections import section_curves
 from tailsitter.aero.segments import SegmentModel, segment_wrench
-from tailsitter.plant import native_full
-from tailsitter.plant.callback import FullEnvelopeCallback
-from tailsitter.plant.mjcb import NativeCallback
 from tailsitter.plant.simulator import Simulator
 from tailsitter.state import Command, InitialState
 
@@ -123,20 +120,21 @@ def main() -> None:
             f"(x{py_us / nat_us:.1f}), strip_wrench(arrays, out6) {ker_us:6.2f} us (x{py_us / ker_us:.1f}), "
             f"in a compiled loop {loop_us:5.2f} us (x{py_us / loop_us:.0f}); identical: {same}"
         )
-    py_step, nat_step = step_us(False), step_us(True)
-    print(f"mj_step with the strips: python callback {py_step:.1f} us, native_full kernel {nat_step:.1f} us")
+    bare, py_step, nat_step = step_us("none"), step_us("python"), step_us("native")
+    print(
+        f"mj_step: bare {bare:.2f} us; with the strips, python callback {py_step:.1f} us "
+        f"(x{py_step / bare:.1f} bare), native kernel {nat_step:.2f} us (x{nat_step / bare:.2f} bare)"
+    )
 
 
-def step_us(compiled: bool, steps: int = 5000) -> float:
-    """Microseconds per physics step of a full-envelope flight (hovering start, thrust on),
-    the Python callback or :mod:`tailsitter.plant.native_full`'s kernel installed."""
-    sim = Simulator(load_vehicle("pogo"), aero="full", backend="python")
-    sim.reset(InitialState(position_ned_m=(0.0, 0.0, -50.0), throttle=0.75))
-    if compiled:
-        assert isinstance(sim._callback, FullEnvelopeCallback)
-        native_full.write_numeric(sim.model, sim.handles, sim._callback.segments)
-        kernel = native_full.full_kernel(native_full.full_offsets(sim.model, sim.data))
-        sim._installed = NativeCallback(kernel.ctypes)
+def step_us(kind: str, steps: int = 5000) -> float:
+    """Microseconds per physics step of a hovering start, thrust on: no aerodynamics
+    (``"none"``, bare MuJoCo), or the full envelope with the ``"python"`` or ``"native"``
+    callback (the Simulator's backends)."""
+    aero = "none" if kind == "none" else "full"
+    backend = "python" if kind == "python" else "native"
+    sim = Simulator(load_vehicle("pogo"), aero=aero, backend=backend)  # type: ignore[arg-type]
+    sim.reset(InitialState(position_ned_m=(0.0, 0.0, -50.0), throttle=0.75, on_ground=False))
     command = Command(0.75, 0.05, -0.05, 0.0)
     sim.step(command, 10)
     start = time.perf_counter()
