@@ -88,7 +88,9 @@ def fly(
     if not math.isclose(ticks / policy.rate_hz, duration_s, rel_tol=1e-9, abs_tol=1e-12):
         raise ValueError(f"duration {duration_s} s is not a whole number of control ticks")
     if log is None:
-        log = FlightLog(ticks // record_every + 1, sim.params.propeller.max_speed_rad_s, _names(sim, policy))
+        log = FlightLog(
+            ticks // record_every + 1, sim.params.propeller.max_speed_rad_s, log_names(sim, policy)
+        )
     policy.reset()
     state = sim.state()
     command = policy.act(state.time_s, state)
@@ -103,7 +105,7 @@ def fly(
     return log
 
 
-def _names(sim: Simulator, policy: Policy) -> tuple[str, ...]:
+def log_names(sim: Simulator, policy: Policy) -> tuple[str, ...]:
     state = sim.state()
     policy.act(state.time_s, state)  # the telemetry names are known after one evaluation
     names = tuple(policy.telemetry()) + tuple(sim.surface_loads()) + tuple(sim.air())
@@ -195,7 +197,7 @@ def _commanded_path(scenario: Scenario, origin_ned: tuple[float, float, float]) 
     return None
 
 
-def _segments(scenario: Scenario) -> tuple[tuple[str, float], ...]:
+def segment_ends(scenario: Scenario) -> tuple[tuple[str, float], ...]:
     """(name, end time) of each path segment, or of each leg between hover waypoints."""
     if scenario.reference.segments:
         return tuple((kind, end) for kind, _, end in scenario.reference.path().segment_spans())
@@ -287,7 +289,7 @@ def _run_in(
         "rows": len(flown.columns["time_s"]),
         "wall_time_s": flown.wall_s,
         "real_time_factor": flown.simulated_s / flown.wall_s if flown.wall_s > 0 else math.inf,
-        "tracking": summary.tracking_metrics(flown.columns, _segments(scenario)),
+        "tracking": summary.tracking_metrics(flown.columns, segment_ends(scenario)),
     }
     if estimation := summary.estimation_metrics(flown.columns):
         result["estimation"] = estimation
@@ -388,7 +390,7 @@ def _send_all(writer: Any, columns: dict[str, np.ndarray]) -> None:
         writer.send({name: values[start : start + BLOCK_ROWS] for name, values in columns.items()})
 
 
-def _build_mujoco(scenario: Scenario, params: VehicleParams) -> tuple[Simulator, Policy]:
+def build_flight(scenario: Scenario, params: VehicleParams) -> tuple[Simulator, Policy]:
     """The plant (the flown vehicle, under model error) and the policy (designed on
     ``params``); what cannot be built is an :class:`InputError` (:func:`_building`)."""
     plant = scenario.plant_params()
@@ -433,7 +435,7 @@ def check_flight(scenario: Scenario, out_dir: Path | None = None, *, overwrite: 
             PointMass.from_vehicle(params, section_curves(scenario.simulation.sections))
             trajectory_gains(scenario)
     else:
-        _build_mujoco(scenario, params)
+        build_flight(scenario, params)
 
 
 def _fly_mujoco(
@@ -444,10 +446,10 @@ def _fly_mujoco(
     landed: Callable[[], None] = lambda: None,
 ) -> tuple[_Flown, Any]:
     """The 6-DOF flight: the loop of :func:`fly` with the safety monitor and block writes."""
-    sim, policy = _build_mujoco(scenario, params)
+    sim, policy = build_flight(scenario, params)
     every = scenario.record_every
     ticks = round(scenario.simulation.duration_s * policy.rate_hz)
-    log = FlightLog(ticks // every + 1, params.propeller.max_speed_rad_s, _names(sim, policy))
+    log = FlightLog(ticks // every + 1, params.propeller.max_speed_rad_s, log_names(sim, policy))
     start_ned = tuple(float(v) for v in sim.state().position_ned_m)
     writer = (
         _writer(scenario, rrd, sim.model, start_ned, sim.load_arrows())  # type: ignore[arg-type]

@@ -206,16 +206,33 @@ class Simulator:
 
     def step(self, command: Command, n_steps: int = 1) -> VehicleState:
         """Hold ``command`` for ``n_steps`` physics steps; return the state after them."""
-        if n_steps < 1:
-            raise ValueError(f"n_steps must be >= 1, got {n_steps}")
-        self._apply(command)
-        start = self.time_s
+        start = self.begin_step(command, n_steps)
         if self._installed is None:
             mujoco.mj_step(self.model, self.data, n_steps)
         else:
             with installed(self._installed):
                 mujoco.mj_step(self.model, self.data, n_steps)
-        self._check(start, n_steps)
+        return self.end_step(start, n_steps)
+
+    @property
+    def callback(self) -> ChainedCallback | NativeCallback | None:
+        """What :meth:`step` installs as ``mjcb_control`` while it steps (None: nothing)."""
+        return self._installed
+
+    def begin_step(self, command: Command, n_steps: int) -> float:
+        """:meth:`step` in three parts, for a caller that steps many simulators at once
+        (:mod:`tailsitter.batch`): apply ``command`` and return the time now; then
+        ``mujoco.mj_step(model, data, n_steps)`` with :attr:`callback` installed; then
+        :meth:`end_step`. The same physics as :meth:`step`, bit for bit."""
+        if n_steps < 1:
+            raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+        self._apply(command)
+        return self.time_s
+
+    def end_step(self, start_s: float, n_steps: int) -> VehicleState:
+        """After the physics steps begun at ``start_s``: the divergence check, the air at
+        the vehicle, the new state."""
+        self._check(start_s, n_steps)
         if self._wind is not None:
             self._sample_wind()
         return self.state()

@@ -1,0 +1,262 @@
+"""Many copies of one scenario flown in lockstep: ``run_batch``.
+
+Each copy is the flight :func:`tailsitter.runner.run` would fly (the same vehicle, policy,
+safety monitor and log), differing in seed and in ``--set``-style overrides. At every
+control tick each live copy's policy is asked in turn (Python, in this thread), then the
+physics of all of them is stepped at once on a pool of threads: ``mujoco.mj_step`` releases
+the GIL, and the compiled aerodynamics (``simulation.backend = "native"``, the default) is
+one process-global ``mjcb_control`` that serves every copy from the numbers its own model
+carries, so it is installed once for the batch. With the Python callbacks
+(``backend = "python"``) the copies step one after the other, each with its own.
+
+A copy that crashes, diverges or leaves the envelope ends alone: its status says what
+happened, the others go on, and their flights are the single runs' bit for bit
+(``tests/test_batch.py``).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import ctypes
+import dataclasses
+import os
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from tailsitter import schema
+from tailsitter.control.policy import Policy, substeps
+from tailsitter.errors import FieldError, InputError
+from tailsitter.plant.mjcb import NativeCallback, installed
+from tailsitter.plant.simulator import DivergenceError, Simulator
+from tailsitter.recording import summary
+from tailsitter.recording.log import FlightLog
+from tailsitter.runner import FlightEnded, SafetyMonitor, build_flight, log_names, segment_ends
+from tailsitter.scenario import Scenario
+from tailsitter.state import Command, VehicleState
+
+
+@dataclasses.dataclass
+class BatchResult:
+    """One summary per copy (shaped like ``summary.json``: status, message, times, tracking
+    and estimation errors per segment), the copies' log columns if asked for, and the
+    batch's physics throughput (physics steps of all copies per wall-clock second)."""
+
+    summaries: list[dict[str, Any]]
+    columns: list[dict[str, NDArray[np.float64]]] | None
+    steps_per_s: float
+    wall_s: float
+
+
+@dataclasses.dataclass
+class _Copy:
+    scenario: Scenario
+    sim: Simulator
+    policy: Policy
+    log: FlightLog
+    monitor: SafetyMonitor
+    record_every: int
+    state: VehicleState
+    command: Command
+    status: str = "ok"
+    message: str = ""
+    live: bool = True
+    start_s: float = 0.0
+
+
+def copy_scenarios(
+    scenario: Scenario,
+    n: int,
+    seeds: Sequence[int] | None = None,
+    overrides: Sequence[Mapping[str, Any]] | None = None,
+) -> list[Scenario]:
+    """``n`` copies of ``scenario``: copy i with ``seeds[i]`` (default: the scenario's seed
+    plus i) and the dotted keys of ``overrides[i]`` (values as TOML would give them), each
+    validated as the file is. Bad input is an :class:`InputError` naming the copy and key."""
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    if seeds is not None and len(seeds) != n:
+        raise ValueError(f"{len(seeds)} seeds for {n} copies")
+    if overrides is not None and len(overrides) != n:
+        raise ValueError(f"{len(overrides)} override tables for {n} copies")
+    base = schema.as_table(scenario, omit_none=True)
+    out = []
+    for i in range(n):
+        table = _deep(base)
+        seed = scenario.simulation.seed + i if seeds is None else seeds[i]
+        table["simulation"]["seed"] = seed
+        for key, value in (overrides[i] if overrides is not None else {}).items():
+            node = table
+            *parents, leaf = key.split(".")
+            for part in parents:
+                child = node.setdefault(part, {})
+                if not isinstance(child, dict):
+                    raise InputError(f"overrides[{i}]", key, f"{part} is a value, not a table")
+                node = child
+            node[leaf] = value
+        try:
+            copy = schema.build(Scenario, table)
+            copy.plant_params()
+        except FieldError as error:
+            raise InputError(f"overrides[{i}]", error.key, error.message) from None
+        out.append(copy)
+    return out
+
+
+def _deep(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _deep(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_deep(v) for v in value]
+    return value
+
+
+def run_batch(
+    scenario: Scenario,
+    n: int,
+    *,
+    seeds: Sequence[int] | None = None,
+    overrides: Sequence[Mapping[str, Any]] | None = None,
+    threads: int | None = None,
+    keep_columns: bool = False,
+) -> BatchResult:
+    """Fly ``n`` copies of a 6-DOF ``scenario`` (:func:`copy_scenarios`) in lockstep on
+    ``threads`` worker threads (default: the machine's cores); see the module docstring.
+    Nothing is written; ``keep_columns`` keeps every copy's log columns."""
+    copies_of = copy_scenarios(scenario, n, seeds, overrides)
+    if any(c.simulation.plant != "mujoco" for c in copies_of):
+        raise InputError(scenario.source or "scenario", "simulation.plant", 'a batch flies plant = "mujoco"')
+    rates = {c.controller.rate_hz for c in copies_of}
+    durations = {c.simulation.duration_s for c in copies_of}
+    steps = {c.simulation.timestep_s for c in copies_of}
+    if len(rates) > 1 or len(durations) > 1 or len(steps) > 1:
+        raise InputError(
+            "overrides", None, "the copies of a batch share their control rate, duration and step"
+        )
+    copies = [_start(c) for c in copies_of]
+    rate, duration = rates.pop(), durations.pop()
+    n_sub = substeps(rate, copies[0].sim.timestep_s)
+    ticks = round(duration * rate)
+    shared = _one_native_kernel(copies)
+    workers = max(1, min(threads or os.cpu_count() or 1, len(copies)))
+    wall = time.perf_counter()
+    with concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
+        if shared:
+            # One compiled kernel serves every copy (it reads each model's own numbers):
+            # installed once, the copies step in parallel.
+            native = copies[0].sim.callback
+            assert native is not None
+            with installed(native):
+                _fly(copies, ticks, n_sub, pool)
+        else:
+            _fly(copies, ticks, n_sub, None)
+    wall = time.perf_counter() - wall
+    physics = sum(round(c.state.time_s / c.sim.timestep_s) for c in copies)
+    return BatchResult(
+        summaries=[_summary(c) for c in copies],
+        columns=[{name: c.log.column(name).copy() for name in c.log.names} for c in copies]
+        if keep_columns
+        else None,
+        steps_per_s=physics / wall if wall > 0 else float("inf"),
+        wall_s=wall,
+    )
+
+
+def _one_native_kernel(copies: list[_Copy]) -> bool:
+    """Whether every copy runs the same compiled callback (one address): then it can be
+    installed once for all of them."""
+    addresses = set()
+    for c in copies:
+        callback = c.sim.callback
+        if not isinstance(callback, NativeCallback):
+            return False
+        addresses.add(ctypes.cast(callback.function, ctypes.c_void_p).value)  # type: ignore[arg-type]
+    return len(addresses) == 1
+
+
+def _start(scenario: Scenario) -> _Copy:
+    """A copy built and at its first tick, as :func:`tailsitter.runner.fly` starts."""
+    params = scenario.vehicle_params()
+    sim, policy = build_flight(scenario, params)
+    every = scenario.record_every
+    ticks = round(scenario.simulation.duration_s * policy.rate_hz)
+    log = FlightLog(ticks // every + 1, params.propeller.max_speed_rad_s, log_names(sim, policy))
+    policy.reset()
+    state = sim.state()
+    copy = _Copy(scenario, sim, policy, log, SafetyMonitor(sim), every, state, Command(0.0))
+    copy.message = f"completed {scenario.simulation.duration_s:g} s"
+    try:
+        copy.command = policy.act(state.time_s, state)
+        _record(copy, 0)
+    except (FlightEnded, DivergenceError) as error:
+        _end(copy, error)
+    return copy
+
+
+def _record(copy: _Copy, tick: int) -> None:
+    """Log the tick (at the recording rate) and run the safety monitor, as ``fly`` does."""
+    if tick % copy.record_every == 0:
+        telemetry = {**copy.policy.telemetry(), **copy.sim.surface_loads(), **copy.sim.air()}
+        copy.log.append(copy.state, copy.command, telemetry)
+    copy.monitor(copy.state, copy.log)
+
+
+def _end(copy: _Copy, error: FlightEnded | DivergenceError) -> None:
+    copy.live = False
+    if isinstance(error, FlightEnded):
+        copy.status, copy.message = error.status, error.message
+    else:
+        copy.status, copy.message = "diverged", str(error)
+
+
+def _fly(
+    copies: list[_Copy], ticks: int, n_sub: int, pool: concurrent.futures.ThreadPoolExecutor | None
+) -> None:
+    for tick in range(1, ticks + 1):
+        live = [c for c in copies if c.live]
+        if not live:
+            return
+        for c in live:
+            c.start_s = c.sim.begin_step(c.command, n_sub)
+        if pool is None:  # each with its own (Python) callback, one after the other
+            for c in live:
+                callback = c.sim.callback
+                if callback is None:
+                    mujoco.mj_step(c.sim.model, c.sim.data, n_sub)
+                else:
+                    with installed(callback):
+                        mujoco.mj_step(c.sim.model, c.sim.data, n_sub)
+        else:
+            list(pool.map(lambda c: mujoco.mj_step(c.sim.model, c.sim.data, n_sub), live))
+        for c in live:
+            try:
+                c.state = c.sim.end_step(c.start_s, n_sub)
+                c.command = c.policy.act(c.state.time_s, c.state)
+                _record(c, tick)
+            except (FlightEnded, DivergenceError) as error:
+                _end(c, error)
+
+
+def _summary(copy: _Copy) -> dict[str, Any]:
+    """The parts of ``summary.json`` a batch knows (no outputs, no wall time per copy)."""
+    columns = {name: copy.log.column(name) for name in copy.log.names}
+    s = copy.scenario
+    out: dict[str, Any] = {
+        "scenario": s.name,
+        "seed": s.simulation.seed,
+        "aero": s.simulation.aero,
+        "backend": copy.sim.backend,
+        "status": copy.status,
+        "message": copy.message,
+        "simulated_time_s": copy.state.time_s,  # the last state flown (MuJoCo resets on divergence)
+        "physics_steps": round(copy.state.time_s / copy.sim.timestep_s),
+        "rows": copy.log.rows,
+        "tracking": summary.tracking_metrics(columns, segment_ends(s)),
+    }
+    if estimation := summary.estimation_metrics(columns):
+        out["estimation"] = estimation
+    return out
