@@ -117,7 +117,13 @@ class Avionics:
             )
         estimator = self._estimator
         estimator.update(readings)
-        if not (np.all(np.isfinite(estimator.position_ned_m)) and np.all(np.isfinite(estimator.attitude))):
+        estimate = (
+            estimator.position_ned_m,
+            estimator.velocity_ned_m_s,
+            estimator.attitude,
+            estimator.body_rates_rad_s,
+        )
+        if not all(np.all(np.isfinite(part)) for part in estimate):
             raise DivergenceError(f"the state estimate became non-finite at t = {time_s:.3f} s")
         seen = state if self.state_source == "truth" else self.estimated_state(state)
         command = self.inner.act(time_s, seen)

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 from tailsitter import schema
 from tailsitter.control.policy import Policy, substeps
 from tailsitter.errors import FieldError, InputError
-from tailsitter.plant.mjcb import NativeCallback, installed
+from tailsitter.plant.mjcb import NativeCallback, installed, suspended
 from tailsitter.plant.simulator import DivergenceError, Simulator
 from tailsitter.recording import summary
 from tailsitter.recording.log import FlightLog
@@ -225,11 +225,8 @@ def _fly(
         if pool is None:  # each with its own (Python) callback, one after the other
             for c in live:
                 callback = c.sim.callback
-                if callback is None:
+                with suspended() if callback is None else installed(callback):
                     mujoco.mj_step(c.sim.model, c.sim.data, n_sub)
-                else:
-                    with installed(callback):
-                        mujoco.mj_step(c.sim.model, c.sim.data, n_sub)
         else:
             list(pool.map(lambda c: mujoco.mj_step(c.sim.model, c.sim.data, n_sub), live))
         for c in live:

@@ -217,7 +217,7 @@ class _Flown:
     control_ticks: int
     wall_s: float
     log: FlightLog | None = None
-    backend: str = "python"  # what ran the aerodynamics callback (tailsitter.plant.native)
+    backend: str = "python"  # what ran the aerodynamics callback (plant.native, plant.native_full)
 
 
 def run(

@@ -31,7 +31,7 @@ The schema, table by table (every key optional unless marked required)::
     wind_ned_m_s = [0, 0, 0]       # steady wind (full aerodynamics only): the air's velocity, NED
     plant = "mujoco"               # or "longitudinal": the paper's own point-mass model (Sec. IV)
     max_physics_steps = 10000000   # duration / timestep may not exceed it (raise it on purpose)
-    backend = "native"             # the hover model compiled (bit-identical), or "python"
+    backend = "native"             # the aerodynamics compiled (bit-identical), or "python"
 
     [initial]
     on_ground = true               # standing on its feet (then altitude is ignored)

@@ -5,6 +5,7 @@ included, and each vehicle's own numbers when two are evaluated in one process."
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mujoco
@@ -12,13 +13,15 @@ import numpy as np
 import pytest
 
 from tailsitter import VehicleParams, load_vehicle
-from tailsitter.aero.native_strips import NativeStrips, pack, segment_wrench_native, strip_wrench
-from tailsitter.aero.sections import section_curves
+from tailsitter.aero.native_strips import NativeStrips, accelerated, pack, segment_wrench_native, strip_wrench
+from tailsitter.aero.sections import GenericSection, section_curves
 from tailsitter.aero.segments import SegmentModel, segment_wrench
 from tailsitter.params import with_overrides
 from tailsitter.plant import native_full
 from tailsitter.plant.callback import FullEnvelopeCallback
 from tailsitter.plant.simulator import Simulator
+from tailsitter.runner import run
+from tailsitter.scenario import load_scenario
 from tailsitter.state import Command, InitialState
 from tailsitter.wind import Gust, WindField
 
@@ -237,3 +240,60 @@ def test_a_full_envelope_flight_is_bit_identical_natively(pogo: VehicleParams) -
     assert np.any(a.data.xfrc_applied != 0.0)
     assert a.air() == b.air()
     assert a.air()["wind_east_m_s"] != 0.0
+
+
+# --- the compiled strips where the controllers use them ----------------------------------------
+
+
+def test_an_accelerated_model_is_the_model_and_replace_drops_its_kernel(pogo: VehicleParams) -> None:
+    """accelerated(model) gives segment_wrench's numbers through its kernel; a replace() of it
+    (other numbers) is a plain model again, never one whose kernel was packed from the old."""
+    base = SegmentModel.from_vehicle(pogo, section_curves("naca0012"))
+    fast = accelerated(base)
+    assert base.kernel is None
+    assert fast.kernel is not None
+    state = ((4.0, 0.5, -1.0), (0.2, -0.1, 0.3), (1.0, 0.0, 0.0), 3.0, (0.1, -0.05, 0.2))
+    assert segment_wrench(fast, *state) == segment_wrench(base, *state)
+    other = dataclasses.replace(fast, spin_direction=-1, rho=1.0)
+    assert other.kernel is None
+    assert segment_wrench(other, *state) == segment_wrench(
+        dataclasses.replace(base, spin_direction=-1, rho=1.0), *state
+    )
+    assert segment_wrench(other, *state) != segment_wrench(fast, *state)
+
+
+def test_section_curves_without_a_native_version_fly_in_python(pogo: VehicleParams) -> None:
+    """A subclass of a section may change its formulas: it is not packed as its parent. The
+    model stays plain and the Simulator flies the Python callback (backend "python")."""
+
+    class Doubled(GenericSection):
+        def coefficients_at(
+            self, alpha_rad: float, cos_alpha: float, sin_alpha: float
+        ) -> tuple[float, float, float]:
+            cl, cd, cm = super().coefficients_at(alpha_rad, cos_alpha, sin_alpha)
+            return 2.0 * cl, cd, cm
+
+    generic = section_curves("generic")
+    assert isinstance(generic, GenericSection)
+    doubled = Doubled(**{f.name: getattr(generic, f.name) for f in dataclasses.fields(generic)})
+    model = SegmentModel.from_vehicle(pogo, doubled)
+    assert accelerated(model) is model
+    sim = Simulator(pogo, aero="full", section=doubled)
+    assert sim.backend == "python"
+
+
+@pytest.mark.parametrize(("scenario", "seconds"), [("hover_turbulence", 6.0), ("fig7_transition_6dof", 8.0)])
+def test_closed_loop_flights_are_the_same_on_both_backends(scenario: str, seconds: float) -> None:
+    """The controllers' strip evaluations compiled as well as the plant's: hover_turbulence's
+    take-off in turbulence (the hover controller's moment cancellation, the avionics) and
+    fig7_transition_6dof's (the trajectory generator's root search), every column bit for bit."""
+    columns = []
+    for backend in ("python", "native"):
+        sets = [f"simulation.duration_s={seconds}", f"simulation.backend={backend}"]
+        result = run(load_scenario(scenario, sets), None)
+        assert result.summary["backend"] == backend
+        columns.append(result.columns)
+    python, native = columns
+    assert python.keys() == native.keys()
+    for name in python:
+        assert np.array_equal(python[name].view(np.uint64), native[name].view(np.uint64)), name

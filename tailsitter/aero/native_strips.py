@@ -83,7 +83,7 @@ def pack(model: SegmentModel) -> PackedStrips:
     scalars[FLAP_BLEND] = segments.FLAP_BLEND_PER_RAD
     section = model.section
     empty, empty4 = np.zeros(0), np.zeros((0, 4))
-    if isinstance(section, SheldahlKlimasSection):
+    if type(section) is SheldahlKlimasSection:  # exactly: a subclass may change the formulas
         scalars[KIND] = SECTION_TABLE
         scalars[SEC_STALL] = section.stall_angle_rad
         scalars[SEC_BLEND] = section.blend_rate_per_rad
@@ -93,7 +93,7 @@ def pack(model: SegmentModel) -> PackedStrips:
             np.array(section.drag.knots_rad, dtype=np.float64),
             np.array(section.drag.coefficients, dtype=np.float64).reshape(-1, 4),
         )
-    elif isinstance(section, GenericSection):
+    elif type(section) is GenericSection:
         scalars[KIND] = SECTION_GENERIC
         scalars[SEC_STALL] = section.stall_angle_rad
         scalars[SEC_BLEND] = section.blend_rate_per_rad
@@ -390,11 +390,19 @@ class NativeStrips:
 
 
 def accelerated(model: SegmentModel) -> SegmentModel:
-    """``model`` with its compiled evaluation attached (:attr:`SegmentModel.kernel`): every
-    :func:`~tailsitter.aero.segments.segment_wrench` of it that asks for no strip forces
-    runs :class:`NativeStrips`, with the same result bit for bit."""
-    plain = dataclasses.replace(model, kernel=None)
-    return dataclasses.replace(plain, kernel=NativeStrips(plain))
+    """A copy of ``model`` with its compiled evaluation attached (:attr:`SegmentModel.kernel`):
+    every :func:`~tailsitter.aero.segments.segment_wrench` of it that asks for no strip forces
+    runs :class:`NativeStrips`, with the same result bit for bit. The kernel is not an init
+    field, so ``dataclasses.replace`` of the copy gives a plain model again (never one whose
+    kernel was packed from other numbers). Section curves without a native version
+    (:func:`pack` refuses them) leave ``model`` as it is."""
+    plain = dataclasses.replace(model)
+    try:
+        kernel = NativeStrips(plain)
+    except TypeError:
+        return model
+    object.__setattr__(plain, "kernel", kernel)
+    return plain
 
 
 def segment_wrench_native(

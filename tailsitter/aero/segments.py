@@ -224,7 +224,7 @@ class SegmentModel:
     rows: tuple[tuple[float, ...], ...] = dataclasses.field(init=False, repr=False, compare=False)
     # A compiled segment_wrench of this very model, bit-identical to it (None: the Python below
     # runs; tailsitter.aero.native_strips.accelerated sets it), used when no strip forces are asked.
-    kernel: WrenchKernel | None = dataclasses.field(default=None, repr=False, compare=False)
+    kernel: WrenchKernel | None = dataclasses.field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         rows = []

@@ -228,22 +228,30 @@ def position_correction(
     ``z x (-a_ref / g)``, the sum capped at the tilt limit. Only the horizontal components
     count.
     """
-    ep = np.array([position_error_m[0], position_error_m[1], 0.0])
-    ev = np.array([velocity_error_m_s[0], velocity_error_m_s[1], 0.0])
-    phi_p = np.cross(DOWN, ep) * gains.k3_rad_per_m
+    ep = (float(position_error_m[0]), float(position_error_m[1]), 0.0)
+    ev = (float(velocity_error_m_s[0]), float(velocity_error_m_s[1]), 0.0)
+    phi_p = _down_cross(ep) * gains.k3_rad_per_m
     angle_p = float(np.linalg.norm(phi_p))
     if angle_p > gains.tilt_limit_rad:
         phi_p *= gains.tilt_limit_rad / angle_p
-    phi = phi_p + np.cross(DOWN, ev) * gains.k4_rad_per_m_s
+    phi = phi_p + _down_cross(ev) * gains.k4_rad_per_m_s
     if integral_rad is not None:
-        phi += np.cross(DOWN, np.array([integral_rad[0], integral_rad[1], 0.0]))
+        phi += _down_cross((float(integral_rad[0]), float(integral_rad[1]), 0.0))
     if feedforward_m_s2 is not None:
-        a = np.array([feedforward_m_s2[0], feedforward_m_s2[1], 0.0])
-        phi += np.cross(DOWN, -a / gravity_m_s2)
+        a = (float(feedforward_m_s2[0]), float(feedforward_m_s2[1]), 0.0)
+        phi += _down_cross((-a[0] / gravity_m_s2, -a[1] / gravity_m_s2, -a[2] / gravity_m_s2))
     angle = float(np.linalg.norm(phi))
     if angle > gains.tilt_limit_rad:
         phi *= gains.tilt_limit_rad / angle
     return phi
+
+
+def _down_cross(b: tuple[float, float, float]) -> NDArray[np.float64]:
+    """``np.cross((0, 0, 1), b)`` written out in floats, operation for operation as numpy
+    does it (signs of zero included): it runs several times a tick, where np.cross costs
+    ~40 us."""
+    b0, b1, b2 = b
+    return np.array([0.0 * b2 - 1.0 * b1, 1.0 * b0 - 0.0 * b2, 0.0 * b1 - 0.0 * b0])
 
 
 def desired_attitude(correction: NDArray[np.float64], heading_rad: float) -> NDArray[np.float64]:

@@ -34,7 +34,7 @@ from tailsitter.aero.segments import SegmentModel
 from tailsitter.params import VehicleParams
 from tailsitter.plant import native, native_full
 from tailsitter.plant.callback import FullEnvelopeCallback, HoverAeroCallback
-from tailsitter.plant.mjcb import ChainedCallback, NativeCallback, installed
+from tailsitter.plant.mjcb import ChainedCallback, NativeCallback, installed, suspended
 from tailsitter.plant.model import FOOT_RADIUS_M, build_model
 from tailsitter.state import Command, InitialState, VehicleState
 from tailsitter.wind import WindField, WindSampler
@@ -114,9 +114,13 @@ class Simulator:
             kernel = native.hover_kernel(native.struct_offsets(self.model, self.data))
             self._installed, self.backend = NativeCallback(kernel.ctypes), "native"
         elif isinstance(self._callback, FullEnvelopeCallback) and backend == "native":
-            native_full.write_numeric(self.model, self.handles, self._callback.segments)
-            kernel = native_full.full_kernel(native_full.full_offsets(self.model, self.data))
-            self._installed, self.backend = NativeCallback(kernel.ctypes), "native"
+            try:
+                native_full.write_numeric(self.model, self.handles, self._callback.segments)
+            except TypeError:  # section curves with no native version: the Python callback flies
+                pass
+            else:
+                kernel = native_full.full_kernel(native_full.full_offsets(self.model, self.data))
+                self._installed, self.backend = NativeCallback(kernel.ctypes), "native"
         field = wind if wind is not None else WindField()
         still = field.is_still and not any(wind_ned_m_s)
         if not still and aero != "full":
@@ -208,7 +212,8 @@ class Simulator:
         """Hold ``command`` for ``n_steps`` physics steps; return the state after them."""
         start = self.begin_step(command, n_steps)
         if self._installed is None:
-            mujoco.mj_step(self.model, self.data, n_steps)
+            with suspended():  # no other thread's callback may run on these steps
+                mujoco.mj_step(self.model, self.data, n_steps)
         else:
             with installed(self._installed):
                 mujoco.mj_step(self.model, self.data, n_steps)
