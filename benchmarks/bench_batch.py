@@ -1,8 +1,8 @@
 """Batch throughput: ``run_batch`` of ``fig4_hover`` flights against bare batched stepping.
 
 Bare: the same number of Pogo models with no aerodynamics and no policy, stepped in the
-same pattern (10 physics steps per control tick, all copies per tick on the same thread
-pool). Batch: :func:`tailsitter.batch.run_batch` (compiled aerodynamics, one Python policy
+same pattern (10 physics steps per control tick, the copies shared out among the threads of
+one pool each tick). Batch: :func:`tailsitter.batch.run_batch` (compiled aerodynamics, one Python policy
 per copy per tick). Both as physics steps per second, and their ratio, from one run.
 
     python benchmarks/bench_batch.py --copies 16 --threads 2
@@ -35,10 +35,16 @@ def bare_steps_per_s(copies: int, threads: int, seconds: float, substeps: int = 
         for _ in range(copies)
     ]
     rounds = round(seconds / (substeps * sims[0].timestep_s))
+    shares = [sims[i::threads] for i in range(threads)]
+
+    def step(share: list[Simulator]) -> None:
+        for s in share:
+            mujoco.mj_step(s.model, s.data, substeps)
+
     with concurrent.futures.ThreadPoolExecutor(max_workers=threads) as pool:
         start = time.perf_counter()
         for _ in range(rounds):
-            list(pool.map(lambda s: mujoco.mj_step(s.model, s.data, substeps), sims))
+            list(pool.map(step, shares))
         wall = time.perf_counter() - start
     return copies * rounds * substeps / wall
 

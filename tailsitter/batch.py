@@ -151,7 +151,7 @@ def run_batch(
             native = copies[0].sim.callback
             assert native is not None
             with installed(native):
-                _fly(copies, ticks, n_sub, pool)
+                _fly(copies, ticks, n_sub, pool, workers)
         else:
             _fly(copies, ticks, n_sub, None)
     wall = time.perf_counter() - wall
@@ -213,8 +213,17 @@ def _end(copy: _Copy, error: FlightEnded | DivergenceError) -> None:
         copy.status, copy.message = "diverged", str(error)
 
 
+def _step_all(copies: list[_Copy], n_sub: int) -> None:
+    for c in copies:
+        mujoco.mj_step(c.sim.model, c.sim.data, n_sub)
+
+
 def _fly(
-    copies: list[_Copy], ticks: int, n_sub: int, pool: concurrent.futures.ThreadPoolExecutor | None
+    copies: list[_Copy],
+    ticks: int,
+    n_sub: int,
+    pool: concurrent.futures.ThreadPoolExecutor | None,
+    workers: int = 1,
 ) -> None:
     for tick in range(1, ticks + 1):
         live = [c for c in copies if c.live]
@@ -227,8 +236,9 @@ def _fly(
                 callback = c.sim.callback
                 with suspended() if callback is None else installed(callback):
                     mujoco.mj_step(c.sim.model, c.sim.data, n_sub)
-        else:
-            list(pool.map(lambda c: mujoco.mj_step(c.sim.model, c.sim.data, n_sub), live))
+        else:  # one task per worker, each stepping its share (a task per copy costs more than its steps)
+            shares = [live[i::workers] for i in range(min(workers, len(live)))]
+            list(pool.map(lambda share: _step_all(share, n_sub), shares))
         for c in live:
             try:
                 c.state = c.sim.end_step(c.start_s, n_sub)
