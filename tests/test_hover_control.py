@@ -467,7 +467,7 @@ def test_landing_is_standing_or_still_near_the_ground_for_seconds() -> None:
     """The reference on the ground (fig4 after 42 s): within 5 cm of the standing height the
     motor is cut at once; 25 cm up (an estimated altitude's error) only after 2 s still there,
     a tick sinking at 0.5 m/s restarting the count; with the reference aloft, never."""
-    scenario = load_scenario("fig4_hover")
+    scenario = load_scenario("fig4_hover", ["simulation.backend=python"])  # the Python controller
     params = scenario.vehicle_params()
     ctl = build_policy(scenario, params)
     assert isinstance(ctl, HoverController)

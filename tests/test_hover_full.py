@@ -132,17 +132,18 @@ def test_the_paper_hover_model_flies_fig4_as_before() -> None:
     """Every addition is off under aero = "hover": the registry builds the paper's loops, and
     the flight is the one flown before the full-envelope additions (commit 7941099): its RMS
     error pinned to 1e-12 (any change to the hover path moves it by far more)."""
-    scenario = load_scenario("fig4_hover")
+    scenario = load_scenario("fig4_hover", ["simulation.backend=python"])  # the Python controller
     ctl = build_policy(scenario, scenario.vehicle_params())
     assert isinstance(ctl, HoverController)
     assert ctl.aero is None
     assert math.isinf(ctl.edge_on_speed_m_s)
     assert ctl.position_gains.ki_rad_per_m_s == 0.0
-    result = run(scenario, None)
-    assert result.status == "ok"
-    assert result.summary["tracking"]["position_error_m"]["rms"] == pytest.approx(
-        0.11393157984030362, rel=1e-12
-    )
+    for flown in (scenario, load_scenario("fig4_hover")):  # Python, then the default native backend
+        result = run(flown, None)
+        assert result.status == "ok"
+        assert result.summary["tracking"]["position_error_m"]["rms"] == pytest.approx(
+            0.11393157984030362, rel=1e-12
+        )
 
 
 def test_fig4_under_the_full_model(pogo: VehicleParams) -> None:

@@ -17,6 +17,7 @@ from tailsitter.aero.segments import SegmentModel
 from tailsitter.avionics import Avionics
 from tailsitter.control.attitude import AttitudeGains, AttitudeHold, ControlPower
 from tailsitter.control.hover import HoverController, PositionGains, ReferencePace
+from tailsitter.control.native_hover import CompiledHover
 from tailsitter.control.policy import Policy
 from tailsitter.control.trajectory import PointMass, TrajectoryGains
 from tailsitter.control.trajectory_policy import LateralGains, TrajectoryController
@@ -141,15 +142,31 @@ BUILDERS: dict[str, Callable[[Scenario, VehicleParams], Policy]] = {
 }
 
 
+def _compiled(policy: Policy) -> Policy:
+    """The paper's hover controller compiled, bit-identical (tailsitter.control.native_hover),
+    where it can be: not for a configuration the twin does not cover, nor on a numpy that sums
+    dot products in another order than the twin mirrors; there, and for the rest, ``policy``."""
+    if not isinstance(policy, HoverController) or policy.aero is not None:
+        return policy
+    try:
+        return CompiledHover.from_controller(policy)
+    except (ValueError, RuntimeError):
+        return policy
+
+
 def build_policy(scenario: Scenario, params: VehicleParams) -> Policy:
     """The scenario's controller, behind the avionics (sensors and estimator) when the
-    scenario uses sensors (:mod:`tailsitter.avionics`)."""
+    scenario uses sensors (:mod:`tailsitter.avionics`); with ``simulation.backend = "native"``
+    the paper's hover controller compiled (:class:`~tailsitter.control.native_hover.CompiledHover`,
+    the same commands bit for bit) where it can be."""
     kind = scenario.controller.kind
     try:
         builder = BUILDERS[kind]
     except KeyError:
         raise KeyError(f"unknown controller kind {kind!r}; known: {', '.join(sorted(BUILDERS))}") from None
     policy = builder(scenario, params)
+    if scenario.simulation.backend == "native":
+        policy = _compiled(policy)
     if not scenario.uses_sensors:
         return policy
     if params.sensors is None:
