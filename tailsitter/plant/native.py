@@ -179,6 +179,18 @@ def struct_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> StructOffsets:
     )
 
 
+@functools.cache
+def build_offsets(version: str) -> StructOffsets:
+    """:func:`struct_offsets` of this MuJoCo build (``version``, e.g. ``mujoco.__version__``,
+    the cache key), found once on a probe Pogo model: where the structs keep their fields is
+    the build's, not the model's, and the scan costs ~20 ms a simulator otherwise."""
+    from tailsitter.params import load_vehicle
+    from tailsitter.plant.model import build_model
+
+    model, _ = build_model(load_vehicle("pogo"))
+    return struct_offsets(model, mujoco.MjData(model))
+
+
 def _pointer_cast(target: Any) -> Any:
     """A numba intrinsic that turns an integer address into a pointer to ``target``."""
     from numba import types

@@ -116,6 +116,17 @@ def full_offsets(model: mujoco.MjModel, data: mujoco.MjData) -> FullOffsets:
 
 
 @functools.cache
+def build_full_offsets(version: str) -> FullOffsets:
+    """:func:`full_offsets` of this MuJoCo build (``version`` the cache key), found once on a
+    probe Pogo model (as :func:`tailsitter.plant.native.build_offsets`)."""
+    from tailsitter.params import load_vehicle
+    from tailsitter.plant.model import build_model
+
+    model, _ = build_model(load_vehicle("pogo"))
+    return full_offsets(model, mujoco.MjData(model))
+
+
+@functools.cache
 def full_kernel(offsets: FullOffsets) -> Any:
     """The compiled callback for these offsets (compiled once per process and offsets); pass its
     ``.ctypes`` to ``mujoco.set_mjcb_control``."""

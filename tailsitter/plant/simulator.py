@@ -111,7 +111,7 @@ class Simulator:
         # What runs in mjcb_control; the Python adapter also serves surface_loads() for display.
         self._installed: ChainedCallback | NativeCallback | None = self._callback
         if aero == "hover" and backend == "native":
-            kernel = native.hover_kernel(native.struct_offsets(self.model, self.data))
+            kernel = native.hover_kernel(native.build_offsets(mujoco.__version__))
             self._installed, self.backend = NativeCallback(kernel.ctypes), "native"
         elif isinstance(self._callback, FullEnvelopeCallback) and backend == "native":
             try:
@@ -119,7 +119,7 @@ class Simulator:
             except TypeError:  # section curves with no native version: the Python callback flies
                 pass
             else:
-                kernel = native_full.full_kernel(native_full.full_offsets(self.model, self.data))
+                kernel = native_full.full_kernel(native_full.build_full_offsets(mujoco.__version__))
                 self._installed, self.backend = NativeCallback(kernel.ctypes), "native"
         field = wind if wind is not None else WindField()
         still = field.is_still and not any(wind_ned_m_s)
