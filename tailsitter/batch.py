@@ -36,7 +36,7 @@ from tailsitter.plant.simulator import DivergenceError, Simulator
 from tailsitter.recording import summary
 from tailsitter.recording.log import FlightLog
 from tailsitter.runner import FlightEnded, SafetyMonitor, build_flight, log_names, segment_ends
-from tailsitter.scenario import Scenario
+from tailsitter.scenario import Scenario, set_dotted
 from tailsitter.state import Command, VehicleState
 
 
@@ -90,14 +90,7 @@ def copy_scenarios(
         seed = scenario.simulation.seed + i if seeds is None else seeds[i]
         table["simulation"]["seed"] = seed
         for key, value in (overrides[i] if overrides is not None else {}).items():
-            node = table
-            *parents, leaf = key.split(".")
-            for part in parents:
-                child = node.setdefault(part, {})
-                if not isinstance(child, dict):
-                    raise InputError(f"overrides[{i}]", key, f"{part} is a value, not a table")
-                node = child
-            node[leaf] = value
+            set_dotted(table, key, value, f"overrides[{i}]")
         try:
             copy = schema.build(Scenario, table)
             copy.plant_params()

@@ -585,15 +585,21 @@ def apply_overrides(table: dict[str, Any], overrides: list[str], source: str = "
         key = key.strip()
         if not sep or not key:
             raise InputError(source, item, "expected key=value, e.g. simulation.duration_s=10")
-        node = out
-        *parents, leaf = key.split(".")
-        for part in parents:
-            child = node.setdefault(part, {})
-            if not isinstance(child, dict):
-                raise InputError(source, key, f"{part} is a value, not a table")
-            node = child
-        node[leaf] = _parse_value(text.strip())
+        set_dotted(out, key, _parse_value(text.strip()), source)
     return out
+
+
+def set_dotted(table: dict[str, Any], key: str, value: Any, source: str) -> None:
+    """``table`` with ``value`` at the dotted ``key`` (tables made on the way); a key through
+    a value is an :class:`InputError` of ``source``."""
+    node = table
+    *parents, leaf = key.split(".")
+    for part in parents:
+        child = node.setdefault(part, {})
+        if not isinstance(child, dict):
+            raise InputError(source, key, f"{part} is a value, not a table")
+        node = child
+    node[leaf] = value
 
 
 def _deep_copy(value: Any) -> Any:

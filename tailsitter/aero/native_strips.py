@@ -378,15 +378,26 @@ class NativeStrips:
         deflections: Sequence[float],
     ) -> Wrench:
         """Body force (N) and moment about the CM (N m), as :func:`segment_wrench`."""
-        u, v, w = velocity
-        p, q, r = rates
-        wx, wy, wz = wind
-        left, right, rudder = deflections
-        result: Wrench = strip_loads(
-            *self.arrays, float(u), float(v), float(w), float(p), float(q), float(r),
-            float(wx), float(wy), float(wz), float(thrust_n), float(left), float(right), float(rudder),
-        )  # fmt: skip
-        return result
+        return _loads(self.arrays, velocity, rates, wind, thrust_n, deflections)
+
+
+def _loads(
+    arrays: PackedStrips,
+    velocity: Sequence[float],
+    rates: Sequence[float],
+    wind: Sequence[float],
+    thrust_n: float,
+    deflections: Sequence[float],
+) -> Wrench:
+    u, v, w = velocity
+    p, q, r = rates
+    wx, wy, wz = wind
+    left, right, rudder = deflections
+    result: Wrench = strip_loads(
+        *arrays, float(u), float(v), float(w), float(p), float(q), float(r),
+        float(wx), float(wy), float(wz), float(thrust_n), float(left), float(right), float(rudder),
+    )  # fmt: skip
+    return result
 
 
 def accelerated(model: SegmentModel) -> SegmentModel:
@@ -421,12 +432,4 @@ def segment_wrench_native(
     if isinstance(model, NativeStrips):
         return model(velocity, rates, wind, thrust_n, deflections)
     arrays = model if isinstance(model, PackedStrips) else pack(model)
-    u, v, w = velocity
-    p, q, r = rates
-    wx, wy, wz = wind
-    left, right, rudder = deflections
-    result: Wrench = strip_loads(
-        *arrays, float(u), float(v), float(w), float(p), float(q), float(r),
-        float(wx), float(wy), float(wz), float(thrust_n), float(left), float(right), float(rudder),
-    )  # fmt: skip
-    return result
+    return _loads(arrays, velocity, rates, wind, thrust_n, deflections)
