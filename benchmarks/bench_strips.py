@@ -54,11 +54,12 @@ def batch(
 ) -> None:
     """:func:`strip_loads` over the rows of ``inputs`` (u v w p q r wx wy wz T dl dr drud), from
     compiled code: the kernel's own cost, without Python's call overhead."""
+    none = np.empty((0, 3))
     for i in range(inputs.shape[0]):
         s = inputs[i]
         loads = strip_loads(
             rows, scalars, lift_knots, lift_coefficients, drag_knots, drag_coefficients,
-            s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12],
+            s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], none,
         )  # fmt: skip
         for j in range(6):
             out[i, j] = loads[j]

@@ -297,3 +297,24 @@ def test_closed_loop_flights_are_the_same_on_both_backends(scenario: str, second
     assert python.keys() == native.keys()
     for name in python:
         assert np.array_equal(python[name].view(np.uint64), native[name].view(np.uint64)), name
+
+
+@pytest.mark.parametrize("kind", ["naca0012", "generic"])
+def test_the_strip_forces_are_segment_wrenchs(pogo: VehicleParams, kind: str) -> None:
+    """With forces_out (the display loads), an accelerated model gives each strip's force as
+    the Python does, bit for bit, zero-airspeed strips included, over 2,000 random states."""
+    base = SegmentModel.from_vehicle(pogo, section_curves(kind))
+    fast = accelerated(base)
+    rng = np.random.default_rng(7)
+    for k in range(2000):
+        args = (
+            _vec(rng, 12.0) if k % 10 else (0.0, 0.0, 0.0),
+            _vec(rng, 2.0) if k % 10 else (0.0, 0.0, 0.0),
+            _vec(rng, 3.0) if k % 10 else (0.0, 0.0, 0.0),
+            float(rng.uniform(0.0, 6.0)) if k % 7 else 0.0,
+            _vec(rng, 0.436),
+        )
+        python: list[float] = []
+        compiled: list[float] = []
+        assert segment_wrench(fast, *args, compiled) == segment_wrench(base, *args, python)
+        assert np.array_equal(np.array(compiled).view(np.uint64), np.array(python).view(np.uint64))

@@ -39,6 +39,7 @@ from tailsitter.aero.sections import GenericSection, SheldahlKlimasSection
 from tailsitter.aero.segments import SegmentModel
 
 Wrench = tuple[float, float, float, float, float, float]
+NO_FORCES = np.zeros((0, 3))  # strip_loads' "no strip forces wanted" (never written: it is empty)
 
 ROW_WIDTH = 19  # the columns of SegmentModel.rows
 SECTION_TABLE, SECTION_GENERIC = 0.0, 1.0  # SCALARS[KIND]
@@ -221,10 +222,13 @@ def strip_loads(
     left: float,
     right: float,
     rudder: float,
+    forces: NDArray[np.float64],
 ) -> tuple[float, float, float, float, float, float]:
     """:func:`tailsitter.aero.segments.segment_wrench` with scalar arguments: (Fx, Fy, Fz, Mx,
     My, Mz), body axes, N and N m about the CM. Velocity and wind in m/s, rates rad/s, thrust N,
-    deflections (left elevon, right elevon, rudder) rad."""
+    deflections (left elevon, right elevon, rudder) rad. ``forces``: an empty (0, 3) array,
+    or one of a row per strip, which then gets each strip's force as ``forces_out`` does."""
+    record = forces.shape[0] > 0
     rho, cla, cd0 = scalars[RHO], scalars[LIFT_SLOPE], scalars[CD0]
     flap_stall, flap_rate = scalars[FLAP_STALL], scalars[FLAP_BLEND]
     inflow = u - wx
@@ -256,6 +260,8 @@ def strip_loads(
             an += swirl * arm
         v2 = ax * ax + an * an
         if v2 < 1e-12:
+            if record:
+                forces[j, 0], forces[j, 1], forces[j, 2] = 0.0, 0.0, 0.0
             continue
         speed = math.sqrt(v2)
         ca, sa = -ax / speed, -an / speed
@@ -319,6 +325,9 @@ def strip_loads(
             mx += y * g_z - z * g_y
             my += z * g_x - xf * g_z
             mz += xf * g_y - y * g_x
+            f_x, f_y, f_z = f_x + g_x, f_y + g_y, f_z + g_z
+        if record:
+            forces[j, 0], forces[j, 1], forces[j, 2] = f_x, f_y, f_z
     return fx, fy, fz, mx, my, mz
 
 
@@ -338,10 +347,11 @@ def strip_wrench(
     out6: NDArray[np.float64],
 ) -> None:
     """:func:`strip_loads` on 3-vectors, the wrench (Fx, Fy, Fz, Mx, My, Mz) written to ``out6``."""
+    none = np.empty((0, 3))  # no strip forces (a global array would be a read-only constant here)
     loads = strip_loads(
         rows, scalars, lift_knots, lift_coefficients, drag_knots, drag_coefficients,
         velocity[0], velocity[1], velocity[2], rates[0], rates[1], rates[2],
-        wind[0], wind[1], wind[2], thrust_n, deflections[0], deflections[1], deflections[2],
+        wind[0], wind[1], wind[2], thrust_n, deflections[0], deflections[1], deflections[2], none,
     )  # fmt: skip
     for i in range(6):
         out6[i] = loads[i]
@@ -380,6 +390,21 @@ class NativeStrips:
         """Body force (N) and moment about the CM (N m), as :func:`segment_wrench`."""
         return _loads(self.arrays, velocity, rates, wind, thrust_n, deflections)
 
+    def with_forces(
+        self,
+        velocity: Sequence[float],
+        rates: Sequence[float],
+        wind: Sequence[float],
+        thrust_n: float,
+        deflections: Sequence[float],
+    ) -> tuple[Wrench, list[float]]:
+        """The wrench and each strip's force (3 floats a strip, flat), as ``segment_wrench``
+        with ``forces_out``."""
+        forces = np.empty((self.arrays.rows.shape[0], 3))
+        wrench = _loads(self.arrays, velocity, rates, wind, thrust_n, deflections, forces)
+        values: list[float] = forces.ravel().tolist()
+        return wrench, values
+
 
 def _loads(
     arrays: PackedStrips,
@@ -388,6 +413,7 @@ def _loads(
     wind: Sequence[float],
     thrust_n: float,
     deflections: Sequence[float],
+    forces: NDArray[np.float64] | None = None,
 ) -> Wrench:
     u, v, w = velocity
     p, q, r = rates
@@ -396,14 +422,16 @@ def _loads(
     result: Wrench = strip_loads(
         *arrays, float(u), float(v), float(w), float(p), float(q), float(r),
         float(wx), float(wy), float(wz), float(thrust_n), float(left), float(right), float(rudder),
+        NO_FORCES if forces is None else forces,
     )  # fmt: skip
     return result
 
 
 def accelerated(model: SegmentModel) -> SegmentModel:
     """A copy of ``model`` with its compiled evaluation attached (:attr:`SegmentModel.kernel`):
-    every :func:`~tailsitter.aero.segments.segment_wrench` of it that asks for no strip forces
-    runs :class:`NativeStrips`, with the same result bit for bit. The kernel is not an init
+    every :func:`~tailsitter.aero.segments.segment_wrench` of it runs :class:`NativeStrips`
+    (:meth:`NativeStrips.with_forces` when strip forces are asked), with the same result bit
+    for bit. The kernel is not an init
     field, so ``dataclasses.replace`` of the copy gives a plain model again (never one whose
     kernel was packed from other numbers). Section curves without a native version
     (:func:`pack` refuses them) leave ``model`` as it is."""

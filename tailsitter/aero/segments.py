@@ -87,7 +87,8 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
+from typing import Protocol
 
 from tailsitter.aero.hover import flap_effectiveness, flap_moment_slope, slipstream_diameter
 from tailsitter.aero.sections import SectionCurves, beard_sigma
@@ -203,7 +204,20 @@ def vehicle_segments(params: VehicleParams) -> tuple[Segment, ...]:
 
 
 Wrench = tuple[float, float, float, float, float, float]
-WrenchKernel = Callable[[Sequence[float], Sequence[float], Sequence[float], float, Sequence[float]], Wrench]
+
+
+class WrenchKernel(Protocol):
+    """A compiled :func:`segment_wrench` of one model (tailsitter.aero.native_strips.NativeStrips)."""
+
+    def __call__(
+        self, velocity: Sequence[float], rates: Sequence[float], wind: Sequence[float], thrust_n: float,
+        deflections: Sequence[float],
+    ) -> Wrench: ...  # fmt: skip
+
+    def with_forces(
+        self, velocity: Sequence[float], rates: Sequence[float], wind: Sequence[float], thrust_n: float,
+        deflections: Sequence[float],
+    ) -> tuple[Wrench, list[float]]: ...  # fmt: skip
 
 
 @dataclasses.dataclass(frozen=True)
@@ -223,7 +237,7 @@ class SegmentModel:
     # lookups on 20 dataclasses per call cost a fifth of the evaluation); derived, not given.
     rows: tuple[tuple[float, ...], ...] = dataclasses.field(init=False, repr=False, compare=False)
     # A compiled segment_wrench of this very model, bit-identical to it (None: the Python below
-    # runs; tailsitter.aero.native_strips.accelerated sets it), used when no strip forces are asked.
+    # runs; tailsitter.aero.native_strips.accelerated sets it).
     kernel: WrenchKernel | None = dataclasses.field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -275,8 +289,12 @@ def segment_wrench(
     strip's force (3 floats, its control surface's included) is appended, for display. Plain
     floats: this runs inside the MuJoCo callback.
     """
-    if model.kernel is not None and forces_out is None:
-        return model.kernel(velocity, rates, wind, thrust_n, deflections)
+    if model.kernel is not None:
+        if forces_out is None:
+            return model.kernel(velocity, rates, wind, thrust_n, deflections)
+        wrench, forces = model.kernel.with_forces(velocity, rates, wind, thrust_n, deflections)
+        forces_out.extend(forces)
+        return wrench
     u, v, w = velocity
     p, q, r = rates
     wx, wy, wz = wind

@@ -27,6 +27,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import mujoco
+import numpy as np
 
 from tailsitter.aero import native_strips
 from tailsitter.aero.segments import SegmentModel
@@ -182,7 +183,7 @@ def full_kernel(offsets: FullOffsets) -> Any:
         fx, fy, fz, mx, my, mz = strip_loads(
             rows, scalars, lift_knots, lift_coefficients, drag_knots, drag_coefficients,
             u, v, w, qv[i + 3], qv[i + 4], qv[i + 5], bx, by, bz, thrust,
-            qpos[int(k[LEFT])], qpos[int(k[RIGHT])], qpos[int(k[RUDDER])],
+            qpos[int(k[LEFT])], qpos[int(k[RIGHT])], qpos[int(k[RUDDER])], np.empty((0, 3)),
         )  # fmt: skip
         # apply_body_wrench: about the airframe body's own CoM, into the world frame
         cx, cy, cz = k[COM], k[COM + 1], k[COM + 2]

@@ -28,6 +28,7 @@ import numpy as np
 
 from tailsitter import frames
 from tailsitter import quaternion as quat
+from tailsitter.aero import native_strips
 from tailsitter.aero.hover import HoverCoefficients
 from tailsitter.aero.sections import SectionCurves, section_curves
 from tailsitter.aero.segments import SegmentModel
@@ -105,9 +106,10 @@ class Simulator:
             native.write_numeric(self.model, self.handles, coefficients)
         elif aero == "full":
             curves = section if section is not None else section_curves("naca0012")
-            self._callback = FullEnvelopeCallback(
-                self.model, self.data, self.handles, SegmentModel.from_vehicle(params, curves)
-            )
+            segments = SegmentModel.from_vehicle(params, curves)
+            if backend == "native":  # its display loads (surface_loads) compiled too
+                segments = native_strips.accelerated(segments)
+            self._callback = FullEnvelopeCallback(self.model, self.data, self.handles, segments)
         # What runs in mjcb_control; the Python adapter also serves surface_loads() for display.
         self._installed: ChainedCallback | NativeCallback | None = self._callback
         if aero == "hover" and backend == "native":
