@@ -35,8 +35,15 @@ from tailsitter.plant.mjcb import NativeCallback, installed, suspended
 from tailsitter.plant.simulator import DivergenceError, Simulator
 from tailsitter.recording import summary
 from tailsitter.recording.log import FlightLog
-from tailsitter.runner import FlightEnded, SafetyMonitor, build_flight, log_names, segment_ends
-from tailsitter.scenario import Scenario, set_dotted
+from tailsitter.runner import (
+    FlightEnded,
+    SafetyMonitor,
+    build_flight,
+    flight_telemetry,
+    log_names,
+    segment_ends,
+)
+from tailsitter.scenario import Scenario, copy_table, set_dotted
 from tailsitter.state import Command, VehicleState
 
 
@@ -86,7 +93,7 @@ def copy_scenarios(
     base = schema.as_table(scenario, omit_none=True)
     out = []
     for i in range(n):
-        table = _deep(base)
+        table = copy_table(base)
         seed = scenario.simulation.seed + i if seeds is None else seeds[i]
         table["simulation"]["seed"] = seed
         for key, value in (overrides[i] if overrides is not None else {}).items():
@@ -98,14 +105,6 @@ def copy_scenarios(
             raise InputError(f"overrides[{i}]", error.key, error.message) from None
         out.append(copy)
     return out
-
-
-def _deep(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _deep(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_deep(v) for v in value]
-    return value
 
 
 def run_batch(
@@ -193,8 +192,7 @@ def _start(scenario: Scenario) -> _Copy:
 def _record(copy: _Copy, tick: int) -> None:
     """Log the tick (at the recording rate) and run the safety monitor, as ``fly`` does."""
     if tick % copy.record_every == 0:
-        telemetry = {**copy.policy.telemetry(), **copy.sim.surface_loads(), **copy.sim.air()}
-        copy.log.append(copy.state, copy.command, telemetry)
+        copy.log.append(copy.state, copy.command, flight_telemetry(copy.sim, copy.policy))
     copy.monitor(copy.state, copy.log)
 
 

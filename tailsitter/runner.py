@@ -99,16 +99,22 @@ def fly(
             state = sim.step(command, n)
             command = policy.act(state.time_s, state)
         if tick % record_every == 0:
-            log.append(state, command, {**policy.telemetry(), **sim.surface_loads(), **sim.air()})
+            log.append(state, command, flight_telemetry(sim, policy))
         if monitor is not None:
             monitor(state, log)
     return log
 
 
+def flight_telemetry(sim: Simulator, policy: Policy) -> dict[str, float]:
+    """What a log row carries beyond the state and the command: the policy's signals, the
+    surface loads and the air at the vehicle."""
+    return {**policy.telemetry(), **sim.surface_loads(), **sim.air()}
+
+
 def log_names(sim: Simulator, policy: Policy) -> tuple[str, ...]:
     state = sim.state()
     policy.act(state.time_s, state)  # the telemetry names are known after one evaluation
-    names = tuple(policy.telemetry()) + tuple(sim.surface_loads()) + tuple(sim.air())
+    names = tuple(flight_telemetry(sim, policy))
     policy.reset()
     return names
 

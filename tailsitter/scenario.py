@@ -579,7 +579,7 @@ def _parse_value(text: str) -> Any:
 
 def apply_overrides(table: dict[str, Any], overrides: list[str], source: str = "--set") -> dict[str, Any]:
     """A copy of a parsed scenario table with ``key=value`` overrides set at dotted keys."""
-    out: dict[str, Any] = _deep_copy(table)
+    out: dict[str, Any] = copy_table(table)
     for item in overrides:
         key, sep, text = item.partition("=")
         key = key.strip()
@@ -602,11 +602,12 @@ def set_dotted(table: dict[str, Any], key: str, value: Any, source: str) -> None
     node[leaf] = value
 
 
-def _deep_copy(value: Any) -> Any:
+def copy_table(value: Any) -> Any:
+    """A copy of a parsed TOML table, its nested tables and lists copied too."""
     if isinstance(value, dict):
-        return {k: _deep_copy(v) for k, v in value.items()}
+        return {k: copy_table(v) for k, v in value.items()}
     if isinstance(value, list):
-        return [_deep_copy(v) for v in value]
+        return [copy_table(v) for v in value]
     return value
 
 

@@ -31,6 +31,7 @@ the :class:`CompiledHover` and updated in place.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -167,28 +168,23 @@ def blas_probe(x: NDArray[np.float64], m: NDArray[np.float64], d: NDArray[np.flo
     return out
 
 
-_BLAS_AGREES: bool | None = None
-
-
+@functools.cache
 def blas_agrees(probes: int = 256) -> bool:
     """Whether this machine's numpy sums dots, norms and the 4x4 ``.T @`` as the kernel does
-    (checked once on random probes, then remembered)."""
-    global _BLAS_AGREES
-    if _BLAS_AGREES is None:
-        rng = np.random.default_rng(20240611)
-        x = rng.normal(size=(probes, 6)) * rng.uniform(0.0, 3.0, size=(probes, 1))
-        q = rng.normal(size=(probes, 4))
-        d = rng.normal(size=(probes, 4))
-        m = np.array([quat.right_matrix(qi) for qi in q])
-        want = np.empty((probes, 7))
-        for i in range(probes):
-            want[i, 0] = np.dot(x[i, :3], x[i, 3:])
-            want[i, 1] = np.linalg.norm(x[i, :3])
-            want[i, 2] = np.linalg.norm(x[i, :2])
-            want[i, 3:] = m[i].T @ d[i]
-        got = blas_probe(x, m, d)
-        _BLAS_AGREES = bool(np.array_equal(got.view(np.uint64), want.view(np.uint64)))
-    return _BLAS_AGREES
+    (checked once per process on random probes; the answer is the machine's, so it is kept)."""
+    rng = np.random.default_rng(20240611)
+    x = rng.normal(size=(probes, 6)) * rng.uniform(0.0, 3.0, size=(probes, 1))
+    q = rng.normal(size=(probes, 4))
+    d = rng.normal(size=(probes, 4))
+    m = np.array([quat.right_matrix(qi) for qi in q])
+    want = np.empty((probes, 7))
+    for i in range(probes):
+        want[i, 0] = np.dot(x[i, :3], x[i, 3:])
+        want[i, 1] = np.linalg.norm(x[i, :3])
+        want[i, 2] = np.linalg.norm(x[i, :2])
+        want[i, 3:] = m[i].T @ d[i]
+    got = blas_probe(x, m, d)
+    return bool(np.array_equal(got.view(np.uint64), want.view(np.uint64)))
 
 
 @numba.njit(cache=False, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]

@@ -209,6 +209,32 @@ def _pointer_cast(target: Any) -> Any:
 
 
 @functools.cache
+def body_wrench_writer() -> Any:
+    """A compiled :func:`tailsitter.plant.callback.apply_body_wrench` for the kernels: a body
+    wrench (N, N m) about the body frame origin moved to the airframe's own CoM ``c`` and
+    rotated into the world by ``r`` (xmat, row-major), written to ``out`` (its xfrc_applied);
+    ``out`` and ``r`` pointers, operation for operation as the Python."""
+    import numba
+
+    @numba.njit(fastmath=False)  # type: ignore[untyped-decorator]
+    def write(
+        out: Any, r: Any, cx: float, cy: float, cz: float,
+        fx: float, fy: float, fz: float, mx: float, my: float, mz: float,
+    ) -> None:  # fmt: skip
+        mx -= cy * fz - cz * fy
+        my -= cz * fx - cx * fz
+        mz -= cx * fy - cy * fx
+        out[0] = r[0] * fx + r[1] * fy + r[2] * fz
+        out[1] = r[3] * fx + r[4] * fy + r[5] * fz
+        out[2] = r[6] * fx + r[7] * fy + r[8] * fz
+        out[3] = r[0] * mx + r[1] * my + r[2] * mz
+        out[4] = r[3] * mx + r[4] * my + r[5] * mz
+        out[5] = r[6] * mx + r[7] * my + r[8] * mz
+
+    return write
+
+
+@functools.cache
 def hover_kernel(offsets: StructOffsets) -> Any:
     """The compiled callback for these offsets (compiled once per process and offsets, about
     a second); pass its ``.ctypes`` to ``mujoco.set_mjcb_control``."""
@@ -220,6 +246,7 @@ def hover_kernel(offsets: StructOffsets) -> Any:
     nnumeric, numeric_adr, numeric_data = offsets.nnumeric, offsets.numeric_adr, offsets.numeric_data
     gainprm, ngain = offsets.actuator_gainprm, offsets.ngain
     qpos_at, act_at, xmat_at, xfrc_at = offsets.qpos, offsets.act, offsets.xmat, offsets.xfrc_applied
+    write = body_wrench_writer()
 
     # (const mjModel*, mjData*) arrive as integer addresses (same registers on x86-64 and
     # arm64); every read below mirrors HoverAeroCallback.__call__ and apply_body_wrench.
@@ -254,18 +281,8 @@ def hover_kernel(offsets: StructOffsets) -> Any:
         mx = ye * (fzr - fzl)
         my = -xe * fz + myl + myr
         mz = xr * fy + mzr
-        # apply_body_wrench: about the airframe body's own CoM, into the world frame
-        cx, cy, cz = k[15], k[16], k[17]
-        mx -= cy * fz - cz * fy
-        my -= cz * fx - cx * fz
-        mz -= cx * fy - cy * fx
         r = doubles(longs(d + xmat_at)[0] + 72 * body)
         out = doubles(longs(d + xfrc_at)[0] + 48 * body)
-        out[0] = r[0] * fx + r[1] * fy + r[2] * fz
-        out[1] = r[3] * fx + r[4] * fy + r[5] * fz
-        out[2] = r[6] * fx + r[7] * fy + r[8] * fz
-        out[3] = r[0] * mx + r[1] * my + r[2] * mz
-        out[4] = r[3] * mx + r[4] * my + r[5] * mz
-        out[5] = r[6] * mx + r[7] * my + r[8] * mz
+        write(out, r, k[15], k[16], k[17], fx, fy, fz, mx, my, mz)  # about the airframe's CoM
 
     return hover

@@ -141,6 +141,7 @@ def full_kernel(offsets: FullOffsets) -> Any:
     qpos_at, qvel_at, act_at, xmat_at, xfrc_at = o.qpos, offsets.qvel, o.act, o.xmat, o.xfrc_applied
     n_scalars, width, header = native_strips.N_SCALARS, native_strips.ROW_WIDTH, HEADER
     strip_loads = native_strips.strip_loads
+    write = native.body_wrench_writer()
 
     # Every read mirrors FullEnvelopeCallback._inputs and __call__, then apply_body_wrench.
     @numba.cfunc(types.void(types.intp, types.intp), nopython=True)  # type: ignore[untyped-decorator]
@@ -185,17 +186,7 @@ def full_kernel(offsets: FullOffsets) -> Any:
             u, v, w, qv[i + 3], qv[i + 4], qv[i + 5], bx, by, bz, thrust,
             qpos[int(k[LEFT])], qpos[int(k[RIGHT])], qpos[int(k[RUDDER])], np.empty((0, 3)),
         )  # fmt: skip
-        # apply_body_wrench: about the airframe body's own CoM, into the world frame
-        cx, cy, cz = k[COM], k[COM + 1], k[COM + 2]
-        mx -= cy * fz - cz * fy
-        my -= cz * fx - cx * fz
-        mz -= cx * fy - cy * fx
         out = doubles(longs(d + xfrc_at)[0] + 48 * body)
-        out[0] = r[0] * fx + r[1] * fy + r[2] * fz
-        out[1] = r[3] * fx + r[4] * fy + r[5] * fz
-        out[2] = r[6] * fx + r[7] * fy + r[8] * fz
-        out[3] = r[0] * mx + r[1] * my + r[2] * mz
-        out[4] = r[3] * mx + r[4] * my + r[5] * mz
-        out[5] = r[6] * mx + r[7] * my + r[8] * mz
+        write(out, r, k[COM], k[COM + 1], k[COM + 2], fx, fy, fz, mx, my, mz)  # about its CoM
 
     return full
