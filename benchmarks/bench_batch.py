@@ -1,11 +1,15 @@
 """Batch throughput: ``run_batch`` of ``fig4_hover`` flights against bare batched stepping.
 
-Bare: the same number of Pogo models with no aerodynamics and no policy, stepped in the
-same pattern (10 physics steps per control tick, the copies shared out among the threads of
-one pool each tick). Batch: :func:`tailsitter.batch.run_batch` (compiled aerodynamics, one Python policy
-per copy per tick). Both as physics steps per second, and their ratio, from one run.
+Bare: as many Pogo models with no aerodynamics, no policy and no log, stepped in the batch's
+own pattern (each thread of one pool steps its share of the copies a block of
+``COMPILED_BLOCK_TICKS`` control ticks at a time, C ``mj_step`` from a GIL-free loop), the
+most MuJoCo alone does here; ``mujoco.rollout`` of the same copies for comparison. Batch: :func:`tailsitter.batch.run_batch` (compiled aerodynamics, the
+compiled loop with the compiled hover controller, every column logged). Both as physics
+steps per second and their ratio, from one run; then, with ``--flights``, that many whole
+flights in batches of ``--copies``, timed end to end (building the copies included).
 
-    python benchmarks/bench_batch.py --copies 16 --threads 2
+    python benchmarks/bench_batch.py --copies 256 --threads 2
+    python benchmarks/bench_batch.py --copies 250 --threads 2 --flights 1000
 """
 
 from __future__ import annotations
@@ -15,48 +19,84 @@ import concurrent.futures
 import time
 
 import mujoco
+import numba
+import numpy as np
+from mujoco import rollout
 
 from tailsitter import load_vehicle
 from tailsitter.batch import run_batch
+from tailsitter.compiled_flight import mj_step_function
 from tailsitter.plant.simulator import Simulator
-from tailsitter.runner import run
+from tailsitter.runner import COMPILED_BLOCK_TICKS, run
 from tailsitter.scenario import load_scenario
 from tailsitter.state import InitialState
 
 
-def bare_steps_per_s(copies: int, threads: int, seconds: float, substeps: int = 10) -> float:
-    """Physics steps per second of ``copies`` bare Pogo models (hovering start, no callback)
-    stepped ``substeps`` at a time, all copies per round, on ``threads`` threads."""
+def _bare_sims(copies: int) -> list[Simulator]:
     params = load_vehicle("pogo")
-    sims = [
-        Simulator(
-            params, aero="none", initial=InitialState(position_ned_m=(0.0, 0.0, -50.0), on_ground=False)
-        )
-        for _ in range(copies)
-    ]
-    rounds = round(seconds / (substeps * sims[0].timestep_s))
+    # 12 km up: 45 s of free fall (9.9 km) never reaches the ground, so no contacts to cost more
+    start = InitialState(position_ned_m=(0.0, 0.0, -12_000.0), on_ground=False)
+    return [Simulator(params, aero="none", initial=start) for _ in range(copies)]
+
+
+def bare_steps_per_s(copies: int, threads: int, seconds: float, substeps: int = 10) -> float:
+    """Physics steps per second of ``copies`` bare Pogo models (no callback) stepped a block of
+    ticks at a time, all copies per round, on ``threads`` threads, by MuJoCo's C ``mj_step``
+    from a GIL-free numba loop (the bindings' ``mj_step`` holds the GIL: it does not run two
+    threads at once on this build)."""
+    sims = _bare_sims(copies)
+    step = mj_step_function()
+
+    @numba.njit(nogil=True)  # type: ignore[untyped-decorator]
+    def steps(m: int, d: int, n: int) -> None:
+        for _ in range(n):
+            step(m, d)
+
+    block = COMPILED_BLOCK_TICKS * substeps
+    rounds = max(1, round(seconds / (block * sims[0].timestep_s)))
     shares = [sims[i::threads] for i in range(threads)]
 
-    def step(share: list[Simulator]) -> None:
+    def share_steps(share: list[Simulator]) -> None:
         for s in share:
-            mujoco.mj_step(s.model, s.data, substeps)
+            steps(s.model._address, s.data._address, block)
 
+    share_steps(sims[:1])  # compile outside the clock
     with concurrent.futures.ThreadPoolExecutor(max_workers=threads) as pool:
         start = time.perf_counter()
         for _ in range(rounds):
-            list(pool.map(step, shares))
+            list(pool.map(share_steps, shares))
         wall = time.perf_counter() - start
-    return copies * rounds * substeps / wall
+    return copies * rounds * block / wall
+
+
+def rollout_steps_per_s(copies: int, threads: int, seconds: float) -> float:
+    """The same bare copies through ``mujoco.rollout`` on ``threads`` threads (it also records
+    every step's state)."""
+    sims = _bare_sims(copies)
+    nstep = round(seconds / sims[0].timestep_s)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty((copies, mujoco.mj_stateSize(sims[0].model, spec)))
+    for i, s in enumerate(sims):
+        mujoco.mj_getState(s.model, s.data, state[i], spec)
+    models, datas = [s.model for s in sims], [mujoco.MjData(sims[0].model) for _ in range(threads)]
+    with rollout.Rollout(nthread=threads) as pool:
+        start = time.perf_counter()
+        pool.rollout(models, datas, state, nstep=nstep)
+        wall = time.perf_counter() - start
+    return copies * nstep / wall
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--copies", type=int, default=16)
     parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per copy")
+    parser.add_argument("--seconds", type=float, default=45.0, help="simulated seconds per copy")
+    parser.add_argument("--flights", type=int, default=0, help="then time this many whole flights")
     args = parser.parse_args()
     scenario = load_scenario("fig4_hover", [f"simulation.duration_s={args.seconds}"])
+    run_batch(scenario, 2, threads=args.threads)  # compile the kernels outside the clock
     bare = bare_steps_per_s(args.copies, args.threads, args.seconds)
+    rolled = rollout_steps_per_s(args.copies, args.threads, args.seconds)
     batch = run_batch(scenario, args.copies, threads=args.threads)
     start = time.perf_counter()
     single = run(scenario, None)
@@ -66,6 +106,7 @@ def main() -> None:
         f"{args.threads} threads"
     )
     print(f"  bare batched stepping      {bare / 1e6:7.3f} Msteps/s")
+    print(f"  bare mujoco.rollout        {rolled / 1e6:7.3f} Msteps/s   {rolled / bare:6.3f} of bare")
     print(
         f"  run_batch                  {batch.steps_per_s / 1e6:7.3f} Msteps/s   "
         f"{batch.steps_per_s / bare:6.3f} of bare"
@@ -73,6 +114,19 @@ def main() -> None:
     print(
         f"  one run() (outputs off)    {single_rate / 1e6:7.3f} Msteps/s   {single_rate / bare:6.3f} of bare"
     )
+    if args.flights:
+        start = time.perf_counter()
+        steps, ok = 0, 0
+        for first in range(0, args.flights, args.copies):
+            n = min(args.copies, args.flights - first)
+            result = run_batch(scenario, n, seeds=list(range(first, first + n)), threads=args.threads)
+            steps += sum(s["physics_steps"] for s in result.summaries)
+            ok += sum(s["status"] == "ok" for s in result.summaries)
+        wall = time.perf_counter() - start
+        print(
+            f"  {args.flights} flights ({steps / 1e6:.1f} M physics steps, {ok} ok) in {wall:.1f} s "
+            f"end to end: {steps / wall / 1e6:.3f} Msteps/s, {steps / wall / bare:.3f} of bare"
+        )
 
 
 if __name__ == "__main__":

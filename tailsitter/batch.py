@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tailsitter import schema
+from tailsitter.compiled_flight import CompiledFlight
 from tailsitter.control.policy import Policy, substeps
 from tailsitter.errors import FieldError, InputError
 from tailsitter.plant.mjcb import NativeCallback, installed, suspended
@@ -36,6 +37,7 @@ from tailsitter.plant.simulator import DivergenceError, Simulator
 from tailsitter.recording import summary
 from tailsitter.recording.log import FlightLog
 from tailsitter.runner import (
+    COMPILED_BLOCK_TICKS,
     FlightEnded,
     SafetyMonitor,
     build_flight,
@@ -69,10 +71,12 @@ class _Copy:
     record_every: int
     state: VehicleState
     command: Command
+    flight: CompiledFlight | None = None  # the compiled loop, where it is the copy's twin
     status: str = "ok"
     message: str = ""
     live: bool = True
     start_s: float = 0.0
+    time_s: float = 0.0  # of the last state flown
 
 
 def copy_scenarios(
@@ -143,11 +147,14 @@ def run_batch(
             native = copies[0].sim.callback
             assert native is not None
             with installed(native):
-                _fly(copies, ticks, n_sub, pool, workers)
+                if all(c.flight is not None for c in copies):
+                    _fly_compiled(copies, ticks, pool, workers)
+                else:
+                    _fly(copies, ticks, n_sub, pool, workers)
         else:
             _fly(copies, ticks, n_sub, None)
     wall = time.perf_counter() - wall
-    physics = sum(round(c.state.time_s / c.sim.timestep_s) for c in copies)
+    physics = sum(round(c.time_s / c.sim.timestep_s) for c in copies)
     return BatchResult(
         summaries=[_summary(c) for c in copies],
         columns=[{name: c.log.column(name).copy() for name in c.log.names} for c in copies]
@@ -181,11 +188,13 @@ def _start(scenario: Scenario) -> _Copy:
     state = sim.state()
     copy = _Copy(scenario, sim, policy, log, SafetyMonitor(sim), every, state, Command(0.0))
     copy.message = f"completed {scenario.simulation.duration_s:g} s"
+    copy.time_s = state.time_s
     try:
         copy.command = policy.act(state.time_s, state)
         _record(copy, 0)
     except (FlightEnded, DivergenceError) as error:
         _end(copy, error)
+    copy.flight = CompiledFlight.attach(sim, policy, log, copy.monitor, every)
     return copy
 
 
@@ -233,10 +242,35 @@ def _fly(
         for c in live:
             try:
                 c.state = c.sim.end_step(c.start_s, n_sub)
+                c.time_s = c.state.time_s
                 c.command = c.policy.act(c.state.time_s, c.state)
                 _record(c, tick)
             except (FlightEnded, DivergenceError) as error:
                 _end(c, error)
+
+
+def _fly_compiled(
+    copies: list[_Copy], ticks: int, pool: concurrent.futures.ThreadPoolExecutor, workers: int
+) -> None:
+    """The copies' ticks flown by their compiled loops (GIL-free), each worker a share of
+    the live copies for a block of ticks at a time."""
+
+    def fly_share(share: list[_Copy], start: int, end: int) -> None:
+        for c in share:
+            assert c.flight is not None
+            try:
+                c.flight.fly(start, end)
+            except (FlightEnded, DivergenceError) as error:
+                _end(c, error)
+            c.time_s = c.flight.time_s
+
+    for start in range(1, ticks + 1, COMPILED_BLOCK_TICKS):
+        live = [c for c in copies if c.live]
+        if not live:
+            return
+        end = min(start + COMPILED_BLOCK_TICKS, ticks + 1)
+        shares = [live[i::workers] for i in range(min(workers, len(live)))]
+        list(pool.map(fly_share, shares, [start] * len(shares), [end] * len(shares)))
 
 
 def _summary(copy: _Copy) -> dict[str, Any]:
@@ -250,8 +284,8 @@ def _summary(copy: _Copy) -> dict[str, Any]:
         "backend": copy.sim.backend,
         "status": copy.status,
         "message": copy.message,
-        "simulated_time_s": copy.state.time_s,  # the last state flown (MuJoCo resets on divergence)
-        "physics_steps": round(copy.state.time_s / copy.sim.timestep_s),
+        "simulated_time_s": copy.time_s,  # the last state flown (MuJoCo resets on divergence)
+        "physics_steps": round(copy.time_s / copy.sim.timestep_s),
         "rows": copy.log.rows,
         "tracking": summary.tracking_metrics(columns, segment_ends(s)),
     }

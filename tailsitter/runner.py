@@ -31,6 +31,7 @@ from typing import Any, Literal
 import numpy as np
 
 from tailsitter.aero.sections import section_curves
+from tailsitter.compiled_flight import CompiledFlight
 from tailsitter.control.policy import Policy, substeps
 from tailsitter.control.registry import build_policy, trajectory_gains
 from tailsitter.control.trajectory import PointMass, desired_quaternion
@@ -39,13 +40,14 @@ from tailsitter.frames import ned_to_enu
 from tailsitter.longitudinal import LongitudinalRun, TransitionSeries, simulate_longitudinal
 from tailsitter.params import VehicleParams
 from tailsitter.paths import figure8_windows
+from tailsitter.plant.mjcb import installed
 from tailsitter.plant.model import build_model
 from tailsitter.plant.simulator import DivergenceError, Simulator
 from tailsitter.recording import figure, panels, summary
 from tailsitter.recording.log import FlightLog
 from tailsitter.recording.run_folder import OUTPUT_NAMES, OutputError, RunFolder
 from tailsitter.scenario import Scenario
-from tailsitter.state import VehicleState
+from tailsitter.state import Command, VehicleState
 
 Status = Literal["ok", "crashed", "diverged", "interrupted"]
 
@@ -56,6 +58,9 @@ MAX_DISTANCE_M = 20_000.0
 # Touching down faster than this is a crash, not a landing.
 MAX_TOUCHDOWN_SPEED_M_S = 3.0
 BLOCK_ROWS = 2000  # rows per block written to the recording while flying
+# Ticks the compiled loop flies between the monitor's looks (progress, outputs, Ctrl-C): 1 s
+# at 100 Hz, a few milliseconds of wall time.
+COMPILED_BLOCK_TICKS = 100
 
 
 class FlightEnded(Exception):
@@ -77,11 +82,17 @@ def fly(
     *,
     log: FlightLog | None = None,
     record_every: int = 1,
+    safety: SafetyMonitor | None = None,
     monitor: Monitor | None = None,
 ) -> FlightLog:
     """Fly ``policy`` on ``sim`` from its current state for ``duration_s``; return the log.
 
-    Pass a preallocated ``log`` to keep what was flown if the loop raises.
+    Pass a preallocated ``log`` to keep what was flown if the loop raises. ``safety`` looks
+    at every tick and may end the flight (:class:`FlightEnded`); ``monitor`` (progress,
+    outputs) is called after it, every tick, or once per :data:`COMPILED_BLOCK_TICKS` ticks
+    where the loop runs compiled: with ``safety`` given, for the configuration
+    :class:`~tailsitter.compiled_flight.CompiledFlight` is the twin of (the paper's hover
+    case, ``backend = "native"``; the same log bit for bit).
     """
     n = substeps(policy.rate_hz, sim.timestep_s)
     ticks = round(duration_s * policy.rate_hz)
@@ -94,14 +105,28 @@ def fly(
     policy.reset()
     state = sim.state()
     command = policy.act(state.time_s, state)
-    for tick in range(ticks + 1):
-        if tick:
-            state = sim.step(command, n)
-            command = policy.act(state.time_s, state)
+    compiled = None if safety is None else CompiledFlight.attach(sim, policy, log, safety, record_every)
+
+    def look(tick: int, state: VehicleState, command: Command) -> None:
         if tick % record_every == 0:
             log.append(state, command, flight_telemetry(sim, policy))
+        if safety is not None:
+            safety(state, log)
         if monitor is not None:
             monitor(state, log)
+
+    look(0, state, command)
+    if compiled is not None:
+        for start in range(1, ticks + 1, COMPILED_BLOCK_TICKS):
+            with installed(sim.callback):  # type: ignore[arg-type]
+                compiled.fly(start, min(start + COMPILED_BLOCK_TICKS, ticks + 1))
+            if monitor is not None:
+                monitor(sim.state(), log)
+        return log
+    for tick in range(1, ticks + 1):
+        state = sim.step(command, n)
+        command = policy.act(state.time_s, state)
+        look(tick, state, command)
     return log
 
 
@@ -124,8 +149,8 @@ class SafetyMonitor:
 
     def __init__(self, sim: Simulator):
         self._sim = sim
-        self._airborne = not sim.ground_contact().feet
-        self._last_sink_rate = 0.0
+        self.airborne = not sim.ground_contact().feet
+        self.last_sink_rate = 0.0
 
     def __call__(self, state: VehicleState, log: FlightLog) -> None:
         t = state.time_s
@@ -152,14 +177,14 @@ class SafetyMonitor:
         contact = self._sim.ground_contact()
         if contact.hull:
             raise FlightEnded("crashed", f"the fuselage or propeller hit the ground at t = {t:.2f} s")
-        if contact.feet and self._airborne and self._last_sink_rate > MAX_TOUCHDOWN_SPEED_M_S:
+        if contact.feet and self.airborne and self.last_sink_rate > MAX_TOUCHDOWN_SPEED_M_S:
             raise FlightEnded(
                 "crashed",
-                f"touched down at {self._last_sink_rate:.1f} m/s "
+                f"touched down at {self.last_sink_rate:.1f} m/s "
                 f"(more than {MAX_TOUCHDOWN_SPEED_M_S:.0f} m/s) at t = {t:.2f} s",
             )
-        self._airborne = not contact.feet
-        self._last_sink_rate = float(state.velocity_ned_m_s[2])
+        self.airborne = not contact.feet
+        self.last_sink_rate = float(state.velocity_ned_m_s[2])
 
 
 @dataclasses.dataclass
@@ -467,7 +492,6 @@ def _fly_mujoco(
 
     def monitor(state: VehicleState, flight: FlightLog) -> None:
         nonlocal sent
-        safety(state, flight)
         if progress is not None:
             progress(state.time_s, scenario.simulation.duration_s)
         if writer is not None and flight.rows - sent >= BLOCK_ROWS:
@@ -478,7 +502,15 @@ def _fly_mujoco(
     message = f"completed {scenario.simulation.duration_s:g} s"
     wall_start = time.perf_counter()
     try:
-        fly(sim, policy, scenario.simulation.duration_s, log=log, record_every=every, monitor=monitor)
+        fly(
+            sim,
+            policy,
+            scenario.simulation.duration_s,
+            log=log,
+            record_every=every,
+            safety=safety,
+            monitor=monitor,
+        )
     except FlightEnded as ended:
         status, message = ended.status, ended.message
     except DivergenceError as error:

@@ -26,7 +26,9 @@ states). What it takes to keep that true:
   finite, or NaN, which both sides pass through).
 
 The kernel holds no state between calls: the integrators live in a float64 array owned by
-the :class:`CompiledHover` and updated in place.
+the :class:`CompiledHover` and updated in place. numba caches the compiled code on disk
+(``cache=True``) and checks only this file's stamp to reuse it, so nothing the kernels read
+is a global of another module (``hover.py``'s landing constants come in the parameter table).
 """
 
 from __future__ import annotations
@@ -86,7 +88,9 @@ GRAVITY, MASS, MAX_THRUST, STANDING, ELEVON_LIMIT, DT = 11, 12, 13, 14, 15, 16
 K1, K2, ATT_KI = 17, 20, 23  # three each
 ATT_INT_LIMIT, AILERON_LIMIT, RUDDER_LIMIT, AILERON_TRIM, ATT_DT = 26, 27, 28, 29, 30
 SCHEDULE, REFERENCE_THRUST, MAX_GAIN_SCALE, MAX_TILT = 31, 32, 33, 34
-N_PARAMS = 35
+# hover.py's landing constants: numbers in the table, not globals frozen into the cached code
+LANDED_MARGIN, SETTLED_MARGIN, SETTLED_TIME, SETTLED_SINK = 35, 36, 37, 38
+N_PARAMS = 39
 
 # Integrator state indices.
 S_ALT_INT, S_POS_INT, S_STILL, S_STILL_SINCE, S_ATT_INT = 0, 1, 3, 4, 5  # S_POS_INT, S_ATT_INT: 2, 3
@@ -107,43 +111,43 @@ def fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
     return sig, codegen
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
 def dot3(a0: float, a1: float, a2: float, b0: float, b1: float, b2: float) -> float:
     """numpy's ``np.dot`` of two 3-vectors (OpenBLAS ``ddot``)."""
     return fma(a2, b2, fma(a1, b1, a0 * b0))  # type: ignore[no-any-return]
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
 def norm3(a0: float, a1: float, a2: float) -> float:
     """``np.linalg.norm`` of a 3-vector: ``sqrt(dot(x, x))``."""
     return math.sqrt(dot3(a0, a1, a2, a0, a1, a2))
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
 def norm2(a0: float, a1: float) -> float:
     """``np.linalg.norm`` of a 2-vector."""
     return math.sqrt(fma(a1, a1, a0 * a0))
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
 def dot4_gemv(m0: float, m1: float, m2: float, m3: float, d: NDArray[np.float64]) -> float:
     """One element of numpy's ``(4x4).T @ d`` (OpenBLAS ``dgemv``) from the column ``m``."""
     return fma(m3, d[3], fma(m2, d[2], fma(m0, d[0], m1 * d[1])))  # type: ignore[no-any-return]
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
 def pmin(a: float, b: float) -> float:
     """Python's ``min(a, b)``."""
     return b if b < a else a
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
 def pmax(a: float, b: float) -> float:
     """Python's ``max(a, b)``."""
     return b if b > a else a
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
 def compose(b: NDArray[np.float64], a: NDArray[np.float64], out: NDArray[np.float64]) -> None:
     """:func:`tailsitter.quaternion.compose` into ``out``."""
     b1, b2, b3, b4 = b[0], b[1], b[2], b[3]
@@ -154,7 +158,7 @@ def compose(b: NDArray[np.float64], a: NDArray[np.float64], out: NDArray[np.floa
     out[3] = b4 * a4 - (b1 * a1 + b2 * a2 + b3 * a3)
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
 def blas_probe(x: NDArray[np.float64], m: NDArray[np.float64], d: NDArray[np.float64]) -> NDArray[np.float64]:
     """The kernel's dot, norms and error-quaternion sums on probe rows (see :func:`blas_agrees`)."""
     n = x.shape[0]
@@ -187,7 +191,7 @@ def blas_agrees(probes: int = 256) -> bool:
     return bool(np.array_equal(got.view(np.uint64), want.view(np.uint64)))
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
 def hover_act(
     time_s: float,
     position: NDArray[np.float64],
@@ -242,7 +246,7 @@ def hover_act(
     standing = p[STANDING]
     altitude = -position[2]
     height = altitude - standing
-    still = abs(velocity[2]) < SETTLED_SINK_M_S and height <= SETTLED_MARGIN_M
+    still = abs(velocity[2]) < p[SETTLED_SINK] and height <= p[SETTLED_MARGIN]
     if -rd > standing or not still:
         s[S_STILL] = 0.0
     elif s[S_STILL] == 0.0:
@@ -250,10 +254,10 @@ def hover_act(
         s[S_STILL_SINCE] = time_s
     if -rd > standing:
         landed = False
-    elif height <= LANDED_MARGIN_M:
+    elif height <= p[LANDED_MARGIN]:
         landed = True
     else:
-        landed = s[S_STILL] != 0.0 and time_s - s[S_STILL_SINCE] >= SETTLED_S
+        landed = s[S_STILL] != 0.0 and time_s - s[S_STILL_SINCE] >= p[SETTLED_TIME]
 
     # position_correction (with the feed-forward, and the integral when ki > 0)
     k3, k4, tilt_limit = p[K3], p[K4], p[TILT_LIMIT]
@@ -470,6 +474,8 @@ class CompiledHover:
         p[SCHEDULE] = 1.0 if att.schedule_on_thrust else 0.0
         p[REFERENCE_THRUST], p[MAX_GAIN_SCALE] = att._reference_thrust, att.max_gain_scale
         p[MAX_TILT] = math.radians(80.0)  # _throttle's cap on the tilt
+        p[LANDED_MARGIN], p[SETTLED_MARGIN] = LANDED_MARGIN_M, SETTLED_MARGIN_M
+        p[SETTLED_TIME], p[SETTLED_SINK] = SETTLED_S, SETTLED_SINK_M_S
         self._params = p
         self._waypoints = pack_waypoints(ctl.schedule)
         self._rate_hz = ctl.rate_hz

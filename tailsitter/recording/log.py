@@ -90,6 +90,12 @@ class FlightLog:
         self._data[self.rows] = row
         self.rows += 1
 
+    @property
+    def buffer(self) -> NDArray[np.float64]:
+        """The whole preallocated table (rows past :attr:`rows` unwritten), for a writer that
+        fills rows itself (:mod:`tailsitter.compiled_flight`) and then sets :attr:`rows`."""
+        return self._data
+
     def column(self, name: str) -> NDArray[np.float64]:
         """The recorded values of one column (a view: rows so far)."""
         return self._data[: self.rows, self.names.index(name)]

@@ -1,0 +1,126 @@
+"""The compiled loop (tailsitter.compiled_flight) is the Python loop's twin: the same log bit
+for bit, and every way a flight ends ends there too, with the Python loop's own words."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tailsitter.batch import run_batch
+from tailsitter.compiled_flight import KERNEL_SOURCES_SHA256, CompiledFlight, kernel_sources_digest
+from tailsitter.control import native_hover
+from tailsitter.control.native_hover import CompiledHover
+from tailsitter.plant.simulator import DivergenceError
+from tailsitter.recording.log import FlightLog
+from tailsitter.runner import FlightEnded, SafetyMonitor, build_flight, fly, log_names
+from tailsitter.scenario import load_scenario
+
+if not native_hover.blas_agrees():
+    pytest.skip("numpy sums dot products unlike the compiled hover here", allow_module_level=True)
+
+
+def _flown(sets: list[str], compiled: bool, spoil: str | None = None) -> tuple[FlightLog, str]:
+    """fig4_hover (with ``sets``) flown by the compiled loop (``safety=``) or by the Python
+    loop (the same SafetyMonitor as a plain per-tick ``monitor``, which never compiles);
+    the log and how it ended ("ok" or the error's type and message)."""
+    scenario = load_scenario("fig4_hover", sets)
+    sim, policy = build_flight(scenario, scenario.vehicle_params())
+    assert isinstance(policy, CompiledHover)
+    if spoil == "gravity":  # a huge acceleration: MuJoCo's bad-qacc reset on the first step
+        sim.model.opt.gravity[2] = -1e12
+    elif spoil == "gain":  # a NaN position gain: a non-finite command
+        policy._params[native_hover.K3] = math.nan
+    ticks = round(scenario.simulation.duration_s * policy.rate_hz)
+    log = FlightLog(ticks + 1, sim.params.propeller.max_speed_rad_s, log_names(sim, policy))
+    safety = SafetyMonitor(sim)
+    if compiled:
+        assert CompiledFlight.attach(sim, policy, log, safety, 1) is not None
+    try:
+        if compiled:
+            fly(sim, policy, scenario.simulation.duration_s, log=log, safety=safety)
+        else:
+            fly(sim, policy, scenario.simulation.duration_s, log=log, monitor=safety)
+    except (FlightEnded, DivergenceError) as error:
+        return log, f"{type(error).__name__}: {error}"
+    return log, "ok"
+
+
+def _same(a: FlightLog, b: FlightLog) -> bool:
+    return a.rows == b.rows and np.array_equal(a.table(), b.table(), equal_nan=True)
+
+
+def test_fig4_hover_compiled_is_the_python_loop_bit_for_bit() -> None:
+    """The whole 45 s: take-off, climb, translations, descent, landing; every column."""
+    python, how_p = _flown([], compiled=False)
+    compiled, how_c = _flown([], compiled=True)
+    assert how_p == how_c == "ok"
+    assert python.rows == 4501
+    assert _same(python, compiled)
+
+
+@pytest.mark.parametrize(
+    ("sets", "spoil", "starts"),
+    [
+        # Lying on its side 0.3 m up: the wing tip or fuselage hits the ground.
+        (
+            ["initial.on_ground=false", "initial.altitude_m=0.3", "initial.tilt_deg=90"],
+            None,
+            "FlightEnded: the fuselage or propeller hit the ground",
+        ),
+        # 1 m up, falling at 6 m/s onto the feet, motor off: faster than 3 m/s.
+        (
+            [
+                "initial.on_ground=false",
+                "initial.altitude_m=1.0",
+                "initial.velocity_ned_m_s=[0.0, 0.0, 6.0]",
+                "initial.throttle=0.0",
+            ],
+            None,
+            "FlightEnded: touched down at",
+        ),
+        ([], "gravity", "DivergenceError: MuJoCo found a non-finite or huge acceleration"),
+        ([], "gain", "DivergenceError: non-finite command"),
+    ],
+)
+def test_every_ending_is_the_python_loops(sets: list[str], spoil: str | None, starts: str) -> None:
+    """Crash, hard touchdown, a bad step and a bad command: the same rows, the same words."""
+    sets = [*sets, "simulation.duration_s=3"]
+    python, how_p = _flown(sets, compiled=False, spoil=spoil)
+    compiled, how_c = _flown(sets, compiled=True, spoil=spoil)
+    assert how_p.startswith(starts), how_p
+    assert how_c == how_p
+    assert _same(python, compiled)
+
+
+def test_the_compiled_batch_is_the_python_batch() -> None:
+    """Four seeds of fig4_hover's first 8 s: compiled (native aerodynamics, compiled hover,
+    compiled loop on 2 threads) against everything in Python, one copy after another."""
+    native = load_scenario("fig4_hover", ["simulation.duration_s=8"])
+    python = load_scenario("fig4_hover", ["simulation.duration_s=8", "simulation.backend=python"])
+    fast = run_batch(native, 4, threads=2, keep_columns=True)
+    slow = run_batch(python, 4, threads=1, keep_columns=True)
+    assert fast.columns is not None
+    assert slow.columns is not None
+    for a, b in zip(fast.columns, slow.columns, strict=True):
+        assert a.keys() == b.keys()
+        assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
+    assert [s["status"] for s in fast.summaries] == ["ok"] * 4
+    assert [s["physics_steps"] for s in fast.summaries] == [8000] * 4  # 8 s at 1 ms
+
+
+def test_other_flights_are_not_compiled() -> None:
+    """The full envelope (its own callback and controller) keeps the Python loop."""
+    scenario = load_scenario("hover_turbulence", ["simulation.duration_s=1"])
+    sim, policy = build_flight(scenario, scenario.vehicle_params())
+    log = FlightLog(101, sim.params.propeller.max_speed_rad_s, log_names(sim, policy))
+    assert CompiledFlight.attach(sim, policy, log, SafetyMonitor(sim), 1) is None
+
+
+def test_the_cached_kernel_is_pinned_to_its_sources() -> None:
+    """numba reuses fly_ticks' cached machine code while compiled_flight.py is unchanged; the
+    code it compiles in from other files is pinned by digest, so an edit there must touch
+    compiled_flight.py (and so recompile) before this passes."""
+    got = kernel_sources_digest()
+    assert got == KERNEL_SOURCES_SHA256, f"set KERNEL_SOURCES_SHA256 = {got!r} in compiled_flight.py"
