@@ -2,11 +2,12 @@
 
 Bare: as many Pogo models with no aerodynamics, no policy and no log, stepped in the batch's
 own pattern (each thread of one pool steps its share of the copies a block of
-``COMPILED_BLOCK_TICKS`` control ticks at a time, C ``mj_step`` from a GIL-free loop), the
-most MuJoCo alone does here; ``mujoco.rollout`` of the same copies for comparison. Batch: :func:`tailsitter.batch.run_batch` (compiled aerodynamics, the
-compiled loop with the compiled hover controller, every column logged). Both as physics
-steps per second and their ratio, from one run; then, with ``--flights``, that many whole
-flights in batches of ``--copies``, timed end to end (building the copies included).
+``COMPILED_BLOCK_TICKS`` control ticks at a time, ``mj_step(m, d, steps)``), the
+most MuJoCo alone does here; ``mujoco.rollout`` of the same copies for comparison. Batch:
+:func:`tailsitter.batch.run_batch` (compiled aerodynamics, the compiled loop with the
+compiled hover controller, every column logged). Both as physics steps per second and their
+ratio, from one run; then, with ``--flights``, that many whole flights in batches of
+``--copies``, timed end to end (building the copies included).
 
     python benchmarks/bench_batch.py --copies 256 --threads 2
     python benchmarks/bench_batch.py --copies 250 --threads 2 --flights 1000
@@ -19,13 +20,11 @@ import concurrent.futures
 import time
 
 import mujoco
-import numba
 import numpy as np
 from mujoco import rollout
 
 from tailsitter import load_vehicle
 from tailsitter.batch import run_batch
-from tailsitter.compiled_flight import mj_step_function
 from tailsitter.plant.simulator import Simulator
 from tailsitter.runner import COMPILED_BLOCK_TICKS, run
 from tailsitter.scenario import load_scenario
@@ -41,26 +40,17 @@ def _bare_sims(copies: int) -> list[Simulator]:
 
 def bare_steps_per_s(copies: int, threads: int, seconds: float, substeps: int = 10) -> float:
     """Physics steps per second of ``copies`` bare Pogo models (no callback) stepped a block of
-    ticks at a time, all copies per round, on ``threads`` threads, by MuJoCo's C ``mj_step``
-    from a GIL-free numba loop (the bindings' ``mj_step`` holds the GIL: it does not run two
-    threads at once on this build)."""
+    ticks at a time, all copies per round, on ``threads`` threads (``mj_step`` releases the
+    GIL)."""
     sims = _bare_sims(copies)
-    step = mj_step_function()
-
-    @numba.njit(nogil=True)  # type: ignore[untyped-decorator]
-    def steps(m: int, d: int, n: int) -> None:
-        for _ in range(n):
-            step(m, d)
-
     block = COMPILED_BLOCK_TICKS * substeps
     rounds = max(1, round(seconds / (block * sims[0].timestep_s)))
     shares = [sims[i::threads] for i in range(threads)]
 
     def share_steps(share: list[Simulator]) -> None:
         for s in share:
-            steps(s.model._address, s.data._address, block)
+            mujoco.mj_step(s.model, s.data, block)
 
-    share_steps(sims[:1])  # compile outside the clock
     with concurrent.futures.ThreadPoolExecutor(max_workers=threads) as pool:
         start = time.perf_counter()
         for _ in range(rounds):

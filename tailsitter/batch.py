@@ -1,10 +1,14 @@
 """Many copies of one scenario flown in lockstep: ``run_batch``.
 
 Each copy is the flight :func:`tailsitter.runner.run` would fly (the same vehicle, policy,
-safety monitor and log), differing in seed and in ``--set``-style overrides. At every
-control tick each live copy's policy is asked in turn (Python, in this thread), then the
-physics of all of them is stepped at once on a pool of threads: ``mujoco.mj_step`` releases
-the GIL, and the compiled aerodynamics (``simulation.backend = "native"``, the default) is
+safety monitor and log), differing in seed and in ``--set``-style overrides. Where every copy
+has the compiled loop (:mod:`tailsitter.compiled_flight`: the paper's hover model under the
+compiled hover controller or attitude loop, the default for ``fig4_hover`` and
+``attitude_recovery``), each worker thread flies its share of the live copies a block of
+ticks at a time, GIL-free, state, policy, log row and safety checks included. Otherwise, at
+every control tick each live copy's policy is asked in turn (Python, in this thread), then
+the physics of all of them is stepped at once on the pool (``mujoco.mj_step`` releases the
+GIL). Either way the compiled aerodynamics (``simulation.backend = "native"``, the default) is
 one process-global ``mjcb_control`` that serves every copy from the numbers its own model
 carries, so it is installed once for the batch. With the Python callbacks
 (``backend = "python"``) the copies step one after the other, each with its own.

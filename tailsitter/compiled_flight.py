@@ -2,10 +2,10 @@
 
 :func:`tailsitter.runner.fly` (and the batch's lockstep loop) is the specification: per
 control tick, apply the command, ``mj_step`` the physics, check for divergence, read the
-state, ask the policy, log the row and run the safety monitor, in Python. For the
-configuration ``fig4_hover`` builds (the hover aerodynamics compiled, ``backend = "native"``,
-and the compiled hover controller,
-:class:`~tailsitter.control.native_hover.CompiledHover`), this module runs the same ticks in
+state, ask the policy, log the row and run the safety monitor, in Python. For the paper's
+hover model compiled (``aero = "hover"``, ``backend = "native"``) under a compiled policy of
+:mod:`tailsitter.control.native_hover` (the hover controller, as ``fig4_hover`` flies, or
+the attitude loop alone, as ``attitude_recovery`` does), this module runs the same ticks in
 one numba function that calls MuJoCo's C ``mj_step`` itself and never takes the GIL: every
 value in the log is the Python loop's bit for bit (``tests/test_compiled_flight.py``), and
 many copies fly in parallel on threads at about bare stepping's throughput.
@@ -49,7 +49,7 @@ from llvmlite import ir as llvm_ir
 from numba.extending import intrinsic
 
 from tailsitter.control import native_hover
-from tailsitter.control.native_hover import CompiledHover
+from tailsitter.control.native_hover import CompiledAttitudeHold, CompiledHover
 from tailsitter.control.policy import substeps
 from tailsitter.plant import native
 from tailsitter.plant.model import NATIVE_NUMERIC_NAME
@@ -61,9 +61,14 @@ from tailsitter.state import Command
 # code and constants from these files too: their digest, pinned here, makes an edit there an
 # edit here (tests/test_compiled_flight.py says when it is out of date), so no stale kernel loads.
 KERNEL_SOURCES = ("control/native_hover.py", "plant/native.py", "recording/log.py")
-KERNEL_SOURCES_SHA256 = "d7c5fdee19fe691a92ab2f44ecdd825b08a4305698b714450788aba52994b468"
+KERNEL_SOURCES_SHA256 = "26b229942561ffb89a6f123f03a747caeea6e95e3fbbd799359f8915dab9bea7"
 LOAD_COLUMNS = ("elevon_left_fz_n", "elevon_right_fz_n", "rudder_fy_n")  # HoverAeroCallback.loads
-COLUMNS = STATE_COLUMNS + COMMAND_COLUMNS + native_hover.TELEMETRY + LOAD_COLUMNS
+# The policies the loop flies (idx[I_POLICY]) and their log layouts.
+HOVER, ATTITUDE_HOLD = 0, 1
+POLICIES: dict[type, tuple[int, tuple[str, ...]]] = {
+    CompiledHover: (HOVER, native_hover.TELEMETRY),
+    CompiledAttitudeHold: (ATTITUDE_HOLD, native_hover.HOLD_TELEMETRY),
+}
 
 # How a call of the kernel ended (its return value).
 FLOWN, BAD_COMMAND, BAD_STEP, MONITOR = 0, 1, 2, 3
@@ -75,8 +80,8 @@ N_IO = 6
     I_THRUST_ACTUATOR, I_THRUST_ACT, I_LEFT, I_RIGHT, I_RUDDER, I_SERVO_LEFT, I_SERVO_RIGHT,
     I_SERVO_RUDDER, I_ROOT_QPOS, I_ROOT_QVEL, I_GROUND, I_FOOT0,
 ) = range(12)  # fmt: skip
-I_RECORD_EVERY, I_SUBSTEPS = I_FOOT0 + 4, I_FOOT0 + 5  # four feet
-N_IDX = I_SUBSTEPS + 1
+I_RECORD_EVERY, I_SUBSTEPS, I_POLICY, I_TELEMETRY = I_FOOT0 + 4, I_FOOT0 + 5, I_FOOT0 + 6, I_FOOT0 + 7
+N_IDX = I_TELEMETRY + 1
 # The per-vehicle numbers ``f``.
 F_MAX_THRUST, F_MAX_SPEED, F_ELEVON_LIMIT, F_RUDDER_LIMIT, F_THRUST_GAIN = range(5)
 F_ELEVON_FORCE, F_RUDDER_FORCE, F_VS2_PER_THRUST, F_MAX_SPEED_M_S, F_MAX_RATE, F_MAX_DISTANCE = range(5, 11)
@@ -208,7 +213,7 @@ _call_c = intrinsic(_call)
 _doubles, _longs, _ints = (native._pointer_cast(t) for t in (numba.float64, numba.int64, numba.int32))
 # The offsets array ``o`` of a call (DataOffsets, in this order).
 O_TIME, O_NCON, O_BADQACC, O_CONTACT, O_CONTACT_SIZE, O_GEOM1, O_GEOM2 = range(7)
-_N_STATE, _N_COMMAND, _N_TELEMETRY = len(STATE_COLUMNS), len(COMMAND_COLUMNS), len(native_hover.TELEMETRY)
+_N_STATE, _N_COMMAND = len(STATE_COLUMNS), len(COMMAND_COLUMNS)
 _VECTOR, _TABLE = numba.float64[::1], numba.float64[:, ::1]
 SIGNATURE = numba.int64(
     numba.int64, numba.int64, numba.int64, numba.int64[::1], _VECTOR, _VECTOR, _VECTOR, _VECTOR,
@@ -227,6 +232,7 @@ def fly_ticks(
     b = np.empty(4)
     position, velocity, attitude, rates = np.empty(3), np.empty(3), np.empty(4), np.empty(3)
     rq, rv, every, n = idx[I_ROOT_QPOS], idx[I_ROOT_QVEL], idx[I_RECORD_EVERY], idx[I_SUBSTEPS]
+    hover, n_telemetry = idx[I_POLICY] == HOVER, idx[I_TELEMETRY]
     row = int(io[IO_ROW])
     for tick in range(tick0, tick1):
         io[IO_TICK] = tick
@@ -264,7 +270,10 @@ def fly_ticks(
         speed = f[F_MAX_SPEED] * np.sqrt(native_hover.pmax(a, 0.0))
         q_left, q_right, q_rudder = qpos[idx[I_LEFT]], qpos[idx[I_RIGHT]], qpos[idx[I_RUDDER]]
         # the policy
-        native_hover.hover_act(time_s, position, velocity, attitude, rates, thrust, waypoints, p, s, out)
+        if hover:
+            native_hover.hover_act(time_s, position, velocity, attitude, rates, thrust, waypoints, p, s, out)
+        else:
+            native_hover.attitude_hold_act(attitude, rates, thrust, p, s, out)
         if tick % every == 0:  # FlightLog.append of the state, the command, the telemetry
             r = log[row]
             r[0], r[1], r[2], r[3] = time_s, position[0], position[1], -position[2]
@@ -274,13 +283,13 @@ def fly_ticks(
             r[14], r[15], r[16] = q_left, q_right, q_rudder
             r[17], r[18] = 0.5 * (q_right - q_left), 0.5 * (q_right + q_left)
             r[19], r[20], r[21] = thrust, speed, speed / f[F_MAX_SPEED]
-            for j in range(_N_COMMAND + _N_TELEMETRY):
+            for j in range(_N_COMMAND + n_telemetry):
                 r[_N_STATE + j] = out[j]
             # HoverAeroCallback.loads: surface_forces at the actuator's thrust
             ta = f[F_THRUST_GAIN] * a
             vs2 = f[F_VS2_PER_THRUST] * (ta if ta > 0.0 else 0.0)
             fe = f[F_ELEVON_FORCE] * vs2
-            k = _N_STATE + _N_COMMAND + _N_TELEMETRY
+            k = _N_STATE + _N_COMMAND + n_telemetry
             r[k], r[k + 1], r[k + 2] = -fe * q_left, -fe * q_right, -f[F_RUDDER_FORCE] * vs2 * q_rudder
             row += 1
             io[IO_ROW] = row
@@ -347,7 +356,12 @@ class CompiledFlight:
     """One vehicle's ticks flown by the compiled loop; build with :meth:`attach`."""
 
     def __init__(
-        self, sim: Simulator, policy: CompiledHover, log: FlightLog, monitor: Any, record_every: int
+        self,
+        sim: Simulator,
+        policy: CompiledHover | CompiledAttitudeHold,
+        log: FlightLog,
+        monitor: Any,
+        record_every: int,
     ):
         from tailsitter.runner import (
             MAX_BODY_RATE_RAD_S,
@@ -375,6 +389,8 @@ class CompiledFlight:
         feet = [m.geom(f"foot_{n}").id for n in ("right", "left", "dorsal", "ventral")]
         idx[I_FOOT0 : I_FOOT0 + 4] = feet
         idx[I_RECORD_EVERY], idx[I_SUBSTEPS] = record_every, self._n
+        kind, telemetry = POLICIES[type(policy)]
+        idx[I_POLICY], idx[I_TELEMETRY] = kind, len(telemetry)
         k = m.numeric(NATIVE_NUMERIC_NAME).data  # tailsitter.plant.native.numeric_values
         f = np.zeros(N_F)
         f[F_MAX_THRUST], f[F_MAX_SPEED] = params.max_thrust_n, params.propeller.max_speed_rad_s
@@ -402,9 +418,9 @@ class CompiledFlight:
         """The compiled loop for this flight, or None where it is not the flight's twin: any
         other aerodynamics, backend or policy, another log layout, or a MuJoCo build whose
         structs or library it cannot find."""
-        if sim.aero != "hover" or sim.backend != "native" or type(policy) is not CompiledHover:
+        if sim.aero != "hover" or sim.backend != "native" or type(policy) not in POLICIES:
             return None
-        if log.names != COLUMNS:
+        if log.names != STATE_COLUMNS + COMMAND_COLUMNS + POLICIES[type(policy)][1] + LOAD_COLUMNS:
             return None
         try:
             if mj_step_function() is None:

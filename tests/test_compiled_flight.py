@@ -110,12 +110,19 @@ def test_the_compiled_batch_is_the_python_batch() -> None:
     assert [s["physics_steps"] for s in fast.summaries] == [8000] * 4  # 8 s at 1 ms
 
 
-def test_other_flights_are_not_compiled() -> None:
-    """The full envelope (its own callback and controller) keeps the Python loop."""
-    scenario = load_scenario("hover_turbulence", ["simulation.duration_s=1"])
+@pytest.mark.parametrize(
+    ("name", "compiled"),
+    [("fig4_hover", True), ("attitude_recovery", True), ("hover_turbulence", False)],
+)
+def test_which_flights_fly_compiled(name: str, compiled: bool) -> None:
+    """The paper's hover model under the hover controller or the attitude loop alone flies
+    compiled (the attitude_recovery runs are checked against Python in test_native_hover);
+    the full envelope (its own callback and controller) keeps the Python loop."""
+    scenario = load_scenario(name, ["simulation.duration_s=1"])
     sim, policy = build_flight(scenario, scenario.vehicle_params())
     log = FlightLog(101, sim.params.propeller.max_speed_rad_s, log_names(sim, policy))
-    assert CompiledFlight.attach(sim, policy, log, SafetyMonitor(sim), 1) is None
+    flight = CompiledFlight.attach(sim, policy, log, SafetyMonitor(sim), 1)
+    assert (flight is not None) == compiled
 
 
 def test_the_cached_kernel_is_pinned_to_its_sources() -> None:

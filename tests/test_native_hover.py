@@ -11,8 +11,15 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
+from tailsitter.control.attitude import AttitudeHold
 from tailsitter.control.hover import HoverController
-from tailsitter.control.native_hover import TELEMETRY, CompiledHover, blas_agrees
+from tailsitter.control.native_hover import (
+    HOLD_TELEMETRY,
+    TELEMETRY,
+    CompiledAttitudeHold,
+    CompiledHover,
+    blas_agrees,
+)
 from tailsitter.control.policy import Policy, substeps
 from tailsitter.control.registry import build_policy
 from tailsitter.plant.simulator import Simulator
@@ -240,3 +247,50 @@ def test_the_registry_flies_the_compiled_twin_where_it_can() -> None:
     assert a.keys() == b.keys()
     for name in a:
         assert np.array_equal(a[name].view(np.uint64), b[name].view(np.uint64)), name
+
+
+def _hold(overrides: list[str]) -> AttitudeHold:
+    scenario = load_scenario("attitude_recovery", [*overrides, "simulation.backend=python"])
+    _, policy = build_flight(scenario, scenario.vehicle_params())
+    assert isinstance(policy, AttitudeHold)
+    return policy
+
+
+@pytest.mark.parametrize(
+    ("overrides", "ki"),
+    [([], (0.0, 0.0, 0.0)), (["controller.schedule_on_thrust=true"], (2.0, 2.0, 1.0))],
+)
+def test_the_attitude_hold_twin_gives_the_same_commands(
+    overrides: list[str], ki: tuple[float, float, float]
+) -> None:
+    """AttitudeHold (the attitude loop alone) and its compiled twin over 2,000 random states,
+    with and without the thrust schedule and the integral: the same commands and telemetry."""
+    python = _hold(overrides)
+    python.controller.ki = ki  # the integral path too (attitude_recovery flies without one)
+    compiled = CompiledAttitudeHold(python)
+    assert compiled.telemetry() == python.telemetry() == {}
+    rng = np.random.default_rng(11)
+    for k, t in enumerate(np.linspace(0.0, 5.0, 2000).tolist()):
+        state = _random_state(rng, t)
+        want, got = python.act(t, state), compiled.act(t, state)
+        assert tuple(compiled.telemetry()) == tuple(python.telemetry()) == HOLD_TELEMETRY
+        a = _row_of(want, python.telemetry())
+        b = _row_of(got, compiled.telemetry())
+        assert _same_bits(a, b), (k, t, a, b)
+
+
+def _row_of(command: Command, telemetry: Mapping[str, float]) -> NDArray[np.float64]:
+    values = [command.throttle, command.elevon_left_rad, command.elevon_right_rad, command.rudder_rad]
+    return np.array(values + list(telemetry.values()))
+
+
+def test_attitude_recovery_is_the_python_backends_run() -> None:
+    """Four seeds of attitude_recovery (tilts up to 90 deg, headings to 180 deg): compiled
+    callback, twin and loop against everything in Python, column for column."""
+    for seed in range(4):
+        native = load_scenario("attitude_recovery", seed=seed)
+        python = load_scenario("attitude_recovery", ["simulation.backend=python"], seed=seed)
+        assert isinstance(build_policy(native, native.vehicle_params()), CompiledAttitudeHold)
+        a, b = run(native, None).columns, run(python, None).columns
+        assert a.keys() == b.keys()
+        assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a), seed

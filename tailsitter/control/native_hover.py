@@ -1,5 +1,7 @@
-"""The hover policy compiled with numba: :class:`CompiledHover`, a twin of
-:class:`~tailsitter.control.hover.HoverController` for the paper's hover case.
+"""The hover policies compiled with numba: :class:`CompiledHover`, a twin of
+:class:`~tailsitter.control.hover.HoverController` for the paper's hover case, and
+:class:`CompiledAttitudeHold`, of :class:`~tailsitter.control.attitude.AttitudeHold` (the
+attitude loop alone, :func:`attitude_loop`, which the hover twin shares).
 
 The Python controller is the specification. Supported is what ``fig4_hover`` builds: no
 full-envelope model (``aero=None``), no edge-on translation (``edge_on_speed_m_s=inf``), no
@@ -45,7 +47,7 @@ from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 from tailsitter import quaternion as quat
-from tailsitter.control.attitude import AttitudeController
+from tailsitter.control.attitude import AttitudeController, AttitudeHold
 from tailsitter.control.hover import (
     LANDED_MARGIN_M,
     SETTLED_MARGIN_M,
@@ -74,6 +76,8 @@ TELEMETRY = (
     "thrust_cmd_n",
     "gain_scale",
 )
+# AttitudeHold's telemetry (AttitudeOutput.telemetry), in its order.
+HOLD_TELEMETRY = TELEMETRY[5:12]
 N_COMMAND = 4  # out[:4]: throttle, left elevon, right elevon, rudder; out[4:]: TELEMETRY
 N_OUT = N_COMMAND + len(TELEMETRY)
 
@@ -90,7 +94,8 @@ ATT_INT_LIMIT, AILERON_LIMIT, RUDDER_LIMIT, AILERON_TRIM, ATT_DT = 26, 27, 28, 2
 SCHEDULE, REFERENCE_THRUST, MAX_GAIN_SCALE, MAX_TILT = 31, 32, 33, 34
 # hover.py's landing constants: numbers in the table, not globals frozen into the cached code
 LANDED_MARGIN, SETTLED_MARGIN, SETTLED_TIME, SETTLED_SINK = 35, 36, 37, 38
-N_PARAMS = 39
+DESIRED, HOLD_THROTTLE = 39, 43  # AttitudeHold's quaternion (four) and throttle
+N_PARAMS = 44
 
 # Integrator state indices.
 S_ALT_INT, S_POS_INT, S_STILL, S_STILL_SINCE, S_ATT_INT = 0, 1, 3, 4, 5  # S_POS_INT, S_ATT_INT: 2, 3
@@ -189,6 +194,82 @@ def blas_agrees(probes: int = 256) -> bool:
         want[i, 3:] = m[i].T @ d[i]
     got = blas_probe(x, m, d)
     return bool(np.array_equal(got.view(np.uint64), want.view(np.uint64)))
+
+
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+def attitude_loop(
+    attitude: NDArray[np.float64],
+    body_rates: NDArray[np.float64],
+    thrust_n: float,
+    desired: NDArray[np.float64],
+    p: NDArray[np.float64],
+    s: NDArray[np.float64],
+) -> tuple[float, float, float, float, float, float, float, float]:
+    """:meth:`AttitudeController.__call__` (no channel scales, feed-forward or rate
+    reference): the error quaternion, (da, de, dr) and the gain scale; its integrals in ``s``."""
+    # AttitudeController.__call__: error quaternion (right_matrix(q).T @ desired, shortest)
+    e1, e2, e3, e4 = attitude[0], attitude[1], attitude[2], attitude[3]
+    q0 = dot4_gemv(e4, e3, -e2, -e1, desired)
+    q1 = dot4_gemv(-e3, e4, e1, -e2, desired)
+    q2 = dot4_gemv(e2, -e1, e4, -e3, desired)
+    q3 = dot4_gemv(e1, e2, e3, e4, desired)
+    if q3 < 0.0:
+        q0, q1, q2, q3 = -q0, -q1, -q2, -q3
+    if p[SCHEDULE] == 0.0:
+        scale = 1.0
+    elif thrust_n <= p[REFERENCE_THRUST] / p[MAX_GAIN_SCALE]:
+        scale = p[MAX_GAIN_SCALE]
+    else:
+        scale = pmax(p[REFERENCE_THRUST] / thrust_n, 1.0 / p[MAX_GAIN_SCALE])
+    deflections = np.empty(3)
+    for ch in range(3):
+        err = q0 if ch == 0 else (q1 if ch == 1 else q2)
+        rate = body_rates[ch] - 0.0
+        lim = p[RUDDER_LIMIT] if ch == 2 else p[AILERON_LIMIT]
+        trim = p[AILERON_TRIM] if ch == 0 else 0.0
+        raw = trim + scale * (p[K1 + ch] * err - p[K2 + ch] * rate)
+        push = scale * p[ATT_KI + ch] * err
+        total = raw + s[S_ATT_INT + ch]
+        saturated = (total >= lim and push > 0.0) or (total <= -lim and push < 0.0)
+        if push != 0.0 and not saturated:
+            cap = p[ATT_INT_LIMIT]
+            s[S_ATT_INT + ch] = pmin(pmax(s[S_ATT_INT + ch] + push * p[ATT_DT], -cap), cap)
+        deflections[ch] = pmin(pmax(raw + s[S_ATT_INT + ch], -lim), lim)
+    da, de, dr = deflections[0], deflections[1], deflections[2]
+
+    return q0, q1, q2, q3, da, de, dr, scale
+
+
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+def mix_elevons(da: float, de: float, limit: float) -> tuple[float, float]:
+    """:func:`tailsitter.control.attitude.mix_elevons`."""
+    left, right = de - da, de + da
+    worst = pmax(abs(left), abs(right))
+    if worst > limit:
+        c = limit / worst
+        left, right = left * c, right * c
+    return left, right
+
+
+@numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
+def attitude_hold_act(
+    attitude: NDArray[np.float64],
+    body_rates: NDArray[np.float64],
+    thrust_n: float,
+    p: NDArray[np.float64],
+    s: NDArray[np.float64],
+    out: NDArray[np.float64],
+) -> None:
+    """:meth:`AttitudeHold.act` for one tick: the command and :data:`HOLD_TELEMETRY` into
+    ``out``, the integrals ``s`` updated in place."""
+    q0, q1, q2, q3, da, de, dr, _ = attitude_loop(
+        attitude, body_rates, thrust_n, p[DESIRED : DESIRED + 4], p, s
+    )
+    left, right = mix_elevons(da, de, p[ELEVON_LIMIT])
+    out[0], out[1], out[2], out[3] = p[HOLD_THROTTLE], left, right, dr
+    t = N_COMMAND
+    out[t + 0], out[t + 1], out[t + 2], out[t + 3] = q0, q1, q2, q3
+    out[t + 4], out[t + 5], out[t + 6] = da, de, dr
 
 
 @numba.njit(cache=True, fastmath=False, error_model="numpy")  # type: ignore[untyped-decorator]
@@ -341,42 +422,9 @@ def hover_act(
     desired = np.empty(4)
     compose(vertical, rot, desired)
 
-    # AttitudeController.__call__: error quaternion (right_matrix(q).T @ desired, shortest)
+    q0, q1, q2, q3, da, de, dr, scale = attitude_loop(attitude, body_rates, thrust_n, desired, p, s)
+    left, right = mix_elevons(da, de, p[ELEVON_LIMIT])
     e1, e2, e3, e4 = attitude[0], attitude[1], attitude[2], attitude[3]
-    q0 = dot4_gemv(e4, e3, -e2, -e1, desired)
-    q1 = dot4_gemv(-e3, e4, e1, -e2, desired)
-    q2 = dot4_gemv(e2, -e1, e4, -e3, desired)
-    q3 = dot4_gemv(e1, e2, e3, e4, desired)
-    if q3 < 0.0:
-        q0, q1, q2, q3 = -q0, -q1, -q2, -q3
-    if p[SCHEDULE] == 0.0:
-        scale = 1.0
-    elif thrust_n <= p[REFERENCE_THRUST] / p[MAX_GAIN_SCALE]:
-        scale = p[MAX_GAIN_SCALE]
-    else:
-        scale = pmax(p[REFERENCE_THRUST] / thrust_n, 1.0 / p[MAX_GAIN_SCALE])
-    deflections = np.empty(3)
-    for ch in range(3):
-        err = q0 if ch == 0 else (q1 if ch == 1 else q2)
-        rate = body_rates[ch] - 0.0
-        lim = p[RUDDER_LIMIT] if ch == 2 else p[AILERON_LIMIT]
-        trim = p[AILERON_TRIM] if ch == 0 else 0.0
-        raw = trim + scale * (p[K1 + ch] * err - p[K2 + ch] * rate)
-        push = scale * p[ATT_KI + ch] * err
-        total = raw + s[S_ATT_INT + ch]
-        saturated = (total >= lim and push > 0.0) or (total <= -lim and push < 0.0)
-        if push != 0.0 and not saturated:
-            cap = p[ATT_INT_LIMIT]
-            s[S_ATT_INT + ch] = pmin(pmax(s[S_ATT_INT + ch] + push * p[ATT_DT], -cap), cap)
-        deflections[ch] = pmin(pmax(raw + s[S_ATT_INT + ch], -lim), lim)
-    da, de, dr = deflections[0], deflections[1], deflections[2]
-
-    # mix_elevons
-    left, right = de - da, de + da
-    worst = pmax(abs(left), abs(right))
-    if worst > p[ELEVON_LIMIT]:
-        c = p[ELEVON_LIMIT] / worst
-        left, right = left * c, right * c
 
     # _throttle
     if landed:
@@ -443,6 +491,19 @@ def _supported(ctl: HoverController) -> None:
         raise ValueError("the compiled hover needs a plain WaypointSchedule")
 
 
+def _attitude_params(p: NDArray[np.float64], att: AttitudeController) -> None:
+    """The attitude loop's entries of the parameter table ``p``, from ``att``."""
+    p[K1 : K1 + 3], p[K2 : K2 + 3], p[ATT_KI : ATT_KI + 3] = att.gains.k1, att.gains.k2, att.ki
+    p[ATT_INT_LIMIT], p[AILERON_LIMIT], p[RUDDER_LIMIT] = (
+        att.integral_limit_rad,
+        att._aileron_limit,
+        att._rudder_limit,
+    )
+    p[AILERON_TRIM], p[ATT_DT] = att._aileron_trim, att._dt
+    p[SCHEDULE] = 1.0 if att.schedule_on_thrust else 0.0
+    p[REFERENCE_THRUST], p[MAX_GAIN_SCALE] = att._reference_thrust, att.max_gain_scale
+
+
 class CompiledHover:
     """The hover :class:`~tailsitter.control.policy.Policy` of a :class:`HoverController`,
     compiled (:func:`hover_act`); same commands and telemetry, bit for bit."""
@@ -464,15 +525,7 @@ class CompiledHover:
         )
         p[GRAVITY], p[MASS], p[MAX_THRUST] = ctl._g, ctl._mass, ctl._max_thrust
         p[STANDING], p[ELEVON_LIMIT], p[DT] = ctl._standing_height, ctl._elevon_limit, ctl._dt
-        p[K1 : K1 + 3], p[K2 : K2 + 3], p[ATT_KI : ATT_KI + 3] = att.gains.k1, att.gains.k2, att.ki
-        p[ATT_INT_LIMIT], p[AILERON_LIMIT], p[RUDDER_LIMIT] = (
-            att.integral_limit_rad,
-            att._aileron_limit,
-            att._rudder_limit,
-        )
-        p[AILERON_TRIM], p[ATT_DT] = att._aileron_trim, att._dt
-        p[SCHEDULE] = 1.0 if att.schedule_on_thrust else 0.0
-        p[REFERENCE_THRUST], p[MAX_GAIN_SCALE] = att._reference_thrust, att.max_gain_scale
+        _attitude_params(p, att)
         p[MAX_TILT] = math.radians(80.0)  # _throttle's cap on the tilt
         p[LANDED_MARGIN], p[SETTLED_MARGIN] = LANDED_MARGIN_M, SETTLED_MARGIN_M
         p[SETTLED_TIME], p[SETTLED_SINK] = SETTLED_S, SETTLED_SINK_M_S
@@ -520,3 +573,46 @@ class CompiledHover:
         if self._fresh:
             return self._telemetry
         return dict(zip(TELEMETRY, self._out[N_COMMAND:].tolist(), strict=True))
+
+
+class CompiledAttitudeHold:
+    """The :class:`~tailsitter.control.attitude.AttitudeHold` policy compiled
+    (:func:`attitude_hold_act`); same commands and telemetry, bit for bit."""
+
+    def __init__(self, hold: AttitudeHold):
+        if type(hold) is not AttitudeHold or type(hold.controller) is not AttitudeController:
+            raise ValueError("only an AttitudeHold with the plain AttitudeController can be compiled")
+        if not blas_agrees():
+            raise RuntimeError("this machine's numpy sums dot products differently from the compiled hover")
+        p = np.zeros(N_PARAMS)
+        _attitude_params(p, hold.controller)
+        p[ELEVON_LIMIT], p[HOLD_THROTTLE] = hold._limit, hold.throttle
+        p[DESIRED : DESIRED + 4] = hold.desired
+        self._params = p
+        self._waypoints = np.zeros((1, WP_WIDTH))  # none: the flight loop's table slot
+        self._rate_hz = hold.rate_hz
+        self._state = np.zeros(N_STATE)
+        self._out = np.zeros(N_COMMAND + len(HOLD_TELEMETRY))
+        self._fresh = True
+
+    @property
+    def rate_hz(self) -> float:
+        return self._rate_hz
+
+    def reset(self) -> None:
+        self._state[:] = 0.0
+        self._fresh = True
+
+    def act(self, time_s: float, state: VehicleState) -> Command:
+        out = self._out
+        attitude_hold_act(
+            state.attitude, state.body_rates_rad_s, float(state.thrust_n), self._params, self._state, out
+        )
+        self._fresh = False
+        throttle, left, right, rudder = out[:N_COMMAND].tolist()
+        return Command(throttle, left, right, rudder)
+
+    def telemetry(self) -> Mapping[str, float]:
+        if self._fresh:
+            return {}
+        return dict(zip(HOLD_TELEMETRY, self._out[N_COMMAND:].tolist(), strict=True))

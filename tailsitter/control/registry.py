@@ -17,7 +17,7 @@ from tailsitter.aero.segments import SegmentModel
 from tailsitter.avionics import Avionics
 from tailsitter.control.attitude import AttitudeGains, AttitudeHold, ControlPower
 from tailsitter.control.hover import HoverController, PositionGains, ReferencePace
-from tailsitter.control.native_hover import CompiledHover
+from tailsitter.control.native_hover import CompiledAttitudeHold, CompiledHover
 from tailsitter.control.policy import Policy
 from tailsitter.control.trajectory import PointMass, TrajectoryGains
 from tailsitter.control.trajectory_policy import LateralGains, TrajectoryController
@@ -143,15 +143,18 @@ BUILDERS: dict[str, Callable[[Scenario, VehicleParams], Policy]] = {
 
 
 def _compiled(policy: Policy) -> Policy:
-    """The paper's hover controller compiled, bit-identical (tailsitter.control.native_hover),
-    where it can be: not for a configuration the twin does not cover, nor on a numpy that sums
-    dot products in another order than the twin mirrors; there, and for the rest, ``policy``."""
-    if not isinstance(policy, HoverController) or policy.aero is not None:
-        return policy
+    """The paper's hover controller, or its attitude loop alone, compiled, bit-identical
+    (tailsitter.control.native_hover), where it can be: not for a configuration the twins do
+    not cover, nor on a numpy that sums dot products in another order than they mirror;
+    there, and for the rest, ``policy``."""
     try:
-        return CompiledHover.from_controller(policy)
+        if isinstance(policy, HoverController) and policy.aero is None:
+            return CompiledHover.from_controller(policy)
+        if isinstance(policy, AttitudeHold):
+            return CompiledAttitudeHold(policy)
     except (ValueError, RuntimeError):
-        return policy
+        pass
+    return policy
 
 
 def build_policy(scenario: Scenario, params: VehicleParams) -> Policy:
