@@ -437,6 +437,9 @@ class CompiledFlight:
         ending, raises what the Python loop raises there (:class:`DivergenceError`,
         :class:`~tailsitter.runner.FlightEnded`)."""
         io, log, monitor = self._io, self.log, self.monitor
+        every = int(self._idx[I_RECORD_EVERY])
+        if log.rows + (tick1 - 1) // every - (tick0 - 1) // every > log.capacity:
+            raise IndexError("flight log is full")  # as FlightLog.append: never write past it
         io[IO_ROW], io[IO_AIRBORNE], io[IO_SINK] = log.rows, float(monitor.airborne), monitor.last_sink_rate
         io[IO_TIME] = self.sim.time_s
         sim, policy = self.sim, self.policy

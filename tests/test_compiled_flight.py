@@ -131,3 +131,16 @@ def test_the_cached_kernel_is_pinned_to_its_sources() -> None:
     compiled_flight.py (and so recompile) before this passes."""
     got = kernel_sources_digest()
     assert got == KERNEL_SOURCES_SHA256, f"set KERNEL_SOURCES_SHA256 = {got!r} in compiled_flight.py"
+
+
+def test_a_full_log_is_refused_before_flying() -> None:
+    """The kernel writes rows into the log's table unchecked: a log too small for the ticks
+    asked for is an IndexError, as FlightLog.append's, before any step."""
+    scenario = load_scenario("fig4_hover", ["simulation.duration_s=1"])
+    sim, policy = build_flight(scenario, scenario.vehicle_params())
+    log = FlightLog(50, sim.params.propeller.max_speed_rad_s, log_names(sim, policy))
+    flight = CompiledFlight.attach(sim, policy, log, SafetyMonitor(sim), 1)
+    assert flight is not None
+    with pytest.raises(IndexError, match="flight log is full"):
+        flight.fly(1, 52)  # ticks 1-51: 51 rows for a log of 50
+    assert sim.time_s == 0.0

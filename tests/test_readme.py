@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 from tailsitter.scenario import builtin_scenarios
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,3 +32,18 @@ def test_readme_lists_every_builtin_scenario() -> None:
     text = (ROOT / "README.md").read_text()
     for path in builtin_scenarios():
         assert f"`{path.stem}`" in text
+
+
+def test_the_batch_example_runs_as_written(capsys: pytest.CaptureFixture[str]) -> None:
+    """The README's batch example, executed verbatim: four masses, each flown to its status
+    and its error; the heavier vehicles climb on the same gains, so all four complete."""
+    text = (ROOT / "README.md").read_text()
+    section = text.split("### Many flights at once", 1)[1]
+    block = re.search(r"```python\n(.*?)```", section, re.S)
+    assert block is not None
+    namespace: dict[str, object] = {}
+    exec(compile(block.group(1), "README.md", "exec"), namespace)
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 5
+    assert [line.split()[1] for line in lines[:4]] == ["ok"] * 4
+    assert lines[4].endswith("M physics steps a second")
