@@ -106,9 +106,9 @@ class DataOffsets:
 
 def _scalar_offset(address: int, write: Any, dtype: Any, probes: tuple[Any, Any]) -> int:
     """Where a scalar of ``dtype`` lives in the struct at ``address``: the one slot that
-    reads each probe value after ``write(value)``. Read in chunks, never far past it."""
+    reads each probe value after ``write(value)``."""
     size = np.dtype(dtype).itemsize
-    chunk, limit, start = 4096, 1 << 22, 0
+    chunk, limit, start = 256, 1 << 22, 0  # 256 bytes: never far past the struct
     while start < limit:
         write(probes[0])
         words = np.frombuffer(ctypes.string_at(address + start, chunk), dtype=dtype)
