@@ -421,12 +421,13 @@ def _send_all(writer: Any, columns: dict[str, np.ndarray]) -> None:
         writer.send({name: values[start : start + BLOCK_ROWS] for name, values in columns.items()})
 
 
-def build_flight(scenario: Scenario, params: VehicleParams) -> tuple[Simulator, Policy]:
-    """The plant (the flown vehicle, under model error) and the policy (designed on
-    ``params``); what cannot be built is an :class:`InputError` (:func:`_building`)."""
+def build_simulator(scenario: Scenario) -> Simulator:
+    """The plant of ``scenario`` at its initial state: the flown vehicle (under model error),
+    its section curves, wind and backend; what cannot be built is an :class:`InputError`
+    (:func:`_building`). The runner's, the batch's and the learning environments' plant."""
     plant = scenario.plant_params()
     with _building(scenario):
-        sim = Simulator(
+        return Simulator(
             plant,
             timestep_s=scenario.simulation.timestep_s,
             aero=scenario.simulation.aero,
@@ -438,6 +439,13 @@ def build_flight(scenario: Scenario, params: VehicleParams) -> tuple[Simulator, 
             seed=scenario.simulation.seed,
             wind_knowledge=scenario.controller.wind_knowledge,
         )
+
+
+def build_flight(scenario: Scenario, params: VehicleParams) -> tuple[Simulator, Policy]:
+    """The plant (:func:`build_simulator`) and the policy (designed on ``params``); what
+    cannot be built is an :class:`InputError` (:func:`_building`)."""
+    sim = build_simulator(scenario)
+    with _building(scenario):
         return sim, build_policy(scenario, params)
 
 
