@@ -7,6 +7,8 @@
     tailsitter vehicle [NAME|FILE] [--export FILE.xml]
     tailsitter sections [--out FILE.png]
     tailsitter corridor [NAME|FILE] [--out FILE.png] [--flight-paths DEG,...] [--reynolds RE]
+    tailsitter sweep FILE [--out DIR] [--workers N] [--threads T] [--backend local|ray]
+                          [--address ADDR] [--resume] [--keep-failures] [--no-plot]
 
 Exit status: 0 ok, 1 the flight crashed or diverged, 2 bad input, 3 an output could not be
 written (full disk, folder gone; the others are), 130 interrupted. Bad input is one line on
@@ -353,6 +355,67 @@ def _cmd_corridor(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    """A Monte Carlo sweep (tailsitter.sweep): the runs missing from --out flown locally or on
+    Ray, the table, summary and plots written as they finish; 0 when every run is in the
+    table (whatever each run's status), 130 interrupted (resumable), 1 runs lost to a worker."""
+    from tailsitter.sweep import LocalBackend, RayBackend, load_sweep, run_sweep
+    from tailsitter.sweep.work import Backend
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", None, f"{args.workers}: expected 1 or more")
+    if args.threads < 1:
+        raise InputError("--threads", None, f"{args.threads}: expected 1 or more")
+    if args.address is not None and args.backend != "ray":
+        raise InputError("--address", None, "a Ray cluster's address: expected with --backend ray")
+    if args.resume and not args.out:
+        raise InputError("--resume", None, "expected --out DIR: the folder of the sweep to continue")
+    sweep = load_sweep(args.file)
+    out = Path(args.out) if args.out else _default_out(sweep.name)
+    backend: Backend = (
+        RayBackend(args.address)
+        if args.backend == "ray"
+        else LocalBackend(args.workers or os.cpu_count() or 1, args.threads)
+    )
+    result = run_sweep(
+        sweep, out, backend, resume=args.resume, keep_failures=args.keep_failures, plot=not args.no_plot
+    )
+    report = result.report
+    success = report["success"]
+    others = ", ".join(f"{n} {s}" for s, n in report["status_counts"].items() if s != "ok")
+    rate = ""
+    if success["runs"]:
+        low, high = success["ci95"]
+        rate = f" ({success['rate']:.1%}, 95% CI {low:.1%}-{high:.1%}, Wilson)"
+    metric = ""
+    for name, label in (
+        ("tracking.position_error_m.rms", "position error rms"),
+        ("tracking.x_error_m.max", "path error max |x|"),
+        ("tracking.attitude_error_deg.settled_s", "attitude within 5 deg at"),
+    ):
+        p = report["metrics"].get(name)
+        if p and p["n"]:
+            unit = name.rsplit(".", 2)[-2].rsplit("_", 1)[-1] if not name.endswith("_s") else "s"
+            metric = f"; {label} p50 {p['p50']:.3g} {unit} (p5 {p['p5']:.3g}, p95 {p['p95']:.3g})"
+            break
+    print(
+        f"{sweep.name}: {report['completed']} of {report['runs']} runs of {sweep.base.name}, "
+        f"{success['ok']} ok{rate}{'; ' + others if others else ''}{metric}; "
+        f"{result.flown} flown now; results in {out}"
+    )
+    again = f"tailsitter sweep {args.file} --out {out} --resume"
+    if result.interrupted:
+        print(f"tailsitter: interrupted; the runs flown are kept, continue with: {again}", file=sys.stderr)
+        return INTERRUPTED
+    if result.lost:
+        print(
+            f"tailsitter: {result.lost} runs lost to a worker that died; fly them with: {again}",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
 def _version() -> str:
     from importlib.metadata import PackageNotFoundError, version
 
@@ -423,6 +486,24 @@ def _parser() -> argparse.ArgumentParser:
     )
     corridor.add_argument("--reynolds", type=float, default=3.6e5, help="the NACA 0012 table (default 3.6e5)")
     corridor.set_defaults(handler=_cmd_corridor)
+
+    sweep = sub.add_parser(
+        "sweep", help="a Monte Carlo sweep: one scenario flown many times with sampled values"
+    )
+    sweep.add_argument("file", help="a built-in sweep name (hover_robustness) or a sweep .toml file")
+    sweep.add_argument("--out", help="output folder (default: runs/<sweep>-<timestamp>)")
+    sweep.add_argument("--workers", type=int, help="local worker processes (default: the machine's cores)")
+    sweep.add_argument(
+        "--threads", type=int, default=1, help="stepping threads of each worker's batch (default 1)"
+    )
+    sweep.add_argument("--backend", choices=("local", "ray"), default="local", help="where the runs fly")
+    sweep.add_argument("--address", help="with --backend ray: the cluster (default: a local Ray)")
+    sweep.add_argument("--resume", action="store_true", help="fly only the runs missing from --out")
+    sweep.add_argument(
+        "--keep-failures", action="store_true", help="each failed run's scenario in failures/, to replay"
+    )
+    sweep.add_argument("--no-plot", action="store_true", help="skip the plots")
+    sweep.set_defaults(handler=_cmd_sweep)
     return parser
 
 

@@ -89,8 +89,8 @@ def fly(
 
     Pass a preallocated ``log`` to keep what was flown if the loop raises. ``safety`` looks
     at every tick and may end the flight (:class:`FlightEnded`); ``monitor`` (progress,
-    outputs) is called after it, every tick, or once per :data:`COMPILED_BLOCK_TICKS` ticks
-    where the loop runs compiled: with ``safety`` given, for the configuration
+    outputs) is called after it, every tick, or once per block of ticks (at most
+    :data:`COMPILED_BLOCK_TICKS`, at least twenty a flight) where the loop runs compiled: with ``safety`` given, for the configuration
     :class:`~tailsitter.compiled_flight.CompiledFlight` is the twin of (the paper's hover
     case, ``backend = "native"``; the same log bit for bit).
     """
@@ -117,9 +117,11 @@ def fly(
 
     look(0, state, command)
     if compiled is not None:
-        for start in range(1, ticks + 1, COMPILED_BLOCK_TICKS):
+        # Twenty looks a flight at least: progress prints at each tenth.
+        block = max(1, min(COMPILED_BLOCK_TICKS, ticks // 20))
+        for start in range(1, ticks + 1, block):
             with installed(sim.callback):  # type: ignore[arg-type]
-                compiled.fly(start, min(start + COMPILED_BLOCK_TICKS, ticks + 1))
+                compiled.fly(start, min(start + block, ticks + 1))
             if monitor is not None:
                 monitor(sim.state(), log)
         return log

@@ -304,7 +304,7 @@ def test_flags_are_blamed_not_the_file(tmp_path: Path, capsys: pytest.CaptureFix
 def test_bare_command_prints_the_commands_and_version(capsys: pytest.CaptureFixture[str]) -> None:
     assert main([]) == 2
     err = capsys.readouterr().err
-    for command in ("run", "list", "check", "replay", "vehicle", "sections", "corridor"):
+    for command in ("run", "list", "check", "replay", "vehicle", "sections", "corridor", "sweep"):
         assert command in err
     with pytest.raises(SystemExit) as stopped:
         main(["--version"])

@@ -1,0 +1,293 @@
+"""A sweep, start to end: :func:`run_sweep` claims the output folder, flies the runs that
+are missing on a backend, writes the results as they arrive and summarises them.
+
+The folder (``--out``) is the sweep's own, as a run's is (:class:`RunFolder`: locked, so a
+second sweep into it is refused). It holds:
+
+- ``sweep.json``: the sweep (file, base scenario, parameters, seed, fingerprint), how far it
+  got, the success rate with its 95 % Wilson interval, and the 5th, 50th and 95th
+  percentiles of every metric over the runs that ended ok;
+- ``runs.parquet`` and ``runs.csv``: one row per run flown (:mod:`tailsitter.sweep.results`);
+- ``plots/``: the histograms and each metric against each parameter (:mod:`.plots`);
+- ``failures/run-<index>/`` with ``--keep-failures``: each failed run's scenario, to replay.
+
+The table and ``sweep.json`` are rewritten (each atomically) as chunks finish, at most every
+``write_every_s``, and once more at the end, so a sweep stopped any way keeps what was flown.
+A Ctrl-C or SIGTERM stops the flying; the files are then written (a second signal waits for
+them) and ``resume=True`` later flies only the runs missing from the table, with the same
+rows as an uninterrupted sweep (each run's values and seed depend on its index only).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from types import FrameType
+from typing import Any, TextIO
+
+from tailsitter import schema
+from tailsitter.errors import InputError
+from tailsitter.recording.run_folder import RunFolder
+from tailsitter.recording.summary import write_summary
+from tailsitter.sweep import stats
+from tailsitter.sweep.plots import plot_sweep
+from tailsitter.sweep.progress import SweepProgress
+from tailsitter.sweep.replay import FAILURES, write_failure
+from tailsitter.sweep.results import (
+    CSV,
+    PARQUET,
+    Row,
+    atomic,
+    make_row,
+    metric_columns,
+    read_rows,
+    write_tables,
+)
+from tailsitter.sweep.sampling import job
+from tailsitter.sweep.spec import Sweep
+from tailsitter.sweep.work import Backend, Outcome
+
+REPORT = "sweep.json"
+WRITE_EVERY_S = 2.0
+
+
+@dataclasses.dataclass
+class SweepResult:
+    """How a sweep ended: its folder, every row it holds (earlier ones included), how many
+    runs this call flew, how many were lost to dead workers, whether a signal stopped it, and
+    what ``sweep.json`` says."""
+
+    out: Path
+    rows: list[Row]
+    flown: int
+    lost: int
+    interrupted: bool
+    report: dict[str, Any]
+
+    @property
+    def complete(self) -> bool:
+        return bool(self.report["completed"] == self.report["runs"])
+
+
+def run_sweep(
+    sweep: Sweep,
+    out: Path,
+    backend: Backend,
+    *,
+    resume: bool = False,
+    keep_failures: bool = False,
+    plot: bool = True,
+    stream: TextIO | None = None,
+    write_every_s: float = WRITE_EVERY_S,
+    on_rows: Callable[[list[Row]], None] | None = None,
+) -> SweepResult:
+    """Fly ``sweep`` into ``out`` on ``backend`` (see the module docstring). ``out`` must be
+    new or empty, or with ``resume`` hold this sweep's folder; bad input is an
+    :class:`InputError`, an output that cannot be written an ``OutputError``. ``on_rows``
+    sees each chunk's new rows after they are recorded (progress hooks, tests)."""
+    _check_folder(sweep, out, resume)
+    with backend:
+        folder = RunFolder.claim(out, overwrite=True)  # the lock; stale partial files removed
+        try:
+            return _run_in(
+                sweep, out, backend, resume, keep_failures, plot, stream or sys.stderr, write_every_s, on_rows
+            )
+        finally:
+            folder.release()
+
+
+def _check_folder(sweep: Sweep, out: Path, resume: bool) -> None:
+    if out.exists() and not out.is_dir():
+        raise InputError("--out", None, f"{str(out)!r} is a file: expected an output folder")
+    if not resume:
+        if out.is_dir() and any(out.iterdir()):
+            first = sorted(p.name for p in out.iterdir())[0]
+            raise InputError(
+                "--out", None, f"{str(out)!r} is not empty ({first}, ...): expected a new folder, or --resume"
+            )
+        return
+    report = out / REPORT
+    if not report.is_file():
+        raise InputError("--resume", None, f"{str(out)!r} holds no {REPORT}: expected the folder of a sweep")
+    try:
+        earlier = json.loads(report.read_text(encoding="utf-8"))
+        fingerprint = earlier["fingerprint"]
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        raise InputError(str(report), None, f"cannot read it to resume ({error})") from None
+    if fingerprint != sweep.fingerprint:
+        raise InputError(
+            "--resume",
+            None,
+            f"{str(out)!r} holds another sweep ({earlier.get('sweep')!r} from {earlier.get('source')!r}): "
+            "expected the same sweep file and base scenario",
+        )
+
+
+def _run_in(
+    sweep: Sweep,
+    out: Path,
+    backend: Backend,
+    resume: bool,
+    keep_failures: bool,
+    plot: bool,
+    stream: TextIO,
+    write_every_s: float,
+    on_rows: Callable[[list[Row]], None] | None,
+) -> SweepResult:
+    spec = sweep.spec
+    rows: dict[int, Row] = {int(r["run"]): r for r in read_rows(out, spec.runs)} if resume else {}
+    missing = [job(sweep, i) for i in range(spec.runs) if i not in rows]
+    jobs = {j.index: j for j in missing}
+    parameters = [p.column for p in spec.parameters]
+    started = written = time.monotonic()
+    lost = 0
+
+    def write(final: bool) -> dict[str, Any]:
+        nonlocal written
+        report = _report(sweep, backend, list(rows.values()), lost, time.monotonic() - started, final)
+        if rows:
+            write_tables(out, list(rows.values()), parameters)
+            report["files"] = [PARQUET, CSV, REPORT]
+        with atomic(out / REPORT) as path:
+            write_summary(path, report)
+        written = time.monotonic()
+        return report
+
+    failed_before = sum(1 for r in rows.values() if r["status"] != "ok")
+    progress = SweepProgress(spec.name, spec.runs, stream, start=len(rows), failed=failed_before)
+
+    def deliver(outcomes: list[Outcome]) -> None:
+        new = []
+        for outcome in outcomes:
+            run = jobs[outcome.index]
+            rows[run.index] = make_row(run, outcome)
+            new.append(rows[run.index])
+            if keep_failures and outcome.status != "ok":
+                write_failure(out, sweep, run, outcome)
+        progress.update(len(outcomes), sum(1 for o in outcomes if o.status != "ok"))
+        if time.monotonic() - written >= write_every_s:
+            write(final=False)
+        if on_rows is not None:
+            on_rows(new)
+
+    write(final=False)  # sweep.json first: a sweep stopped before its first run can be resumed
+    interrupted = False
+    try:
+        with _signals_interrupt():
+            if missing:
+                lost = backend.execute(sweep.base, missing, deliver)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        progress.close()
+    with _signals_wait() as deferred:
+        report = write(final=True)
+        if plot and rows:
+            report["files"] += _plots(sweep, out, list(rows.values()), parameters)
+            with atomic(out / REPORT) as path:
+                write_summary(path, report)
+    interrupted = interrupted or deferred()
+    flown = len(rows) - (spec.runs - len(missing))
+    return SweepResult(
+        out, sorted(rows.values(), key=lambda r: int(r["run"])), flown, lost, interrupted, report
+    )
+
+
+def _plots(sweep: Sweep, out: Path, rows: list[Row], parameters: list[str]) -> list[str]:
+    ordered = sorted(rows, key=lambda r: int(r["run"]))
+    written = plot_sweep(
+        out,
+        f"{sweep.name} ({sweep.base.name})",
+        [r["status"] for r in ordered],
+        {p: [r[p] for r in ordered] for p in parameters},
+        metric_columns(ordered, parameters),
+    )
+    return [str(p.relative_to(out)) for p in written]
+
+
+def _report(
+    sweep: Sweep, backend: Backend, rows: list[Row], lost: int, wall_s: float, final: bool
+) -> dict[str, Any]:
+    """What ``sweep.json`` says (see the module docstring)."""
+    spec = sweep.spec
+    parameters = [p.column for p in spec.parameters]
+    statuses = [r["status"] for r in rows]
+    counts: dict[str, int] = {}
+    for s in statuses:
+        counts[s] = counts.get(s, 0) + 1
+    ok_rows = [r for r in rows if r["status"] == "ok"]
+    if not final:
+        state = "running"
+    elif len(rows) == spec.runs:
+        state = "complete"
+    else:
+        state = "incomplete"
+    return {
+        "sweep": spec.name,
+        "source": spec.source,
+        "description": spec.description,
+        "scenario": sweep.base.name,
+        "scenario_source": sweep.base.source,
+        "runs": spec.runs,
+        "seed": spec.seed,
+        "fingerprint": sweep.fingerprint,
+        "state": state,
+        "completed": len(rows),
+        "lost": lost,
+        "backend": backend.name,
+        "wall_time_s": wall_s,  # this call's
+        "status_counts": dict(sorted(counts.items())),
+        "success": stats.success(statuses),
+        "metrics_over": "the runs that ended ok",
+        "metrics": stats.percentiles(metric_columns(ok_rows, parameters)),
+        "set": schema.as_table(spec.set),
+        "parameters": [schema.as_table(p, omit_none=True) for p in spec.parameters],
+        "failures": FAILURES if any(s != "ok" for s in statuses) else None,
+        "files": [REPORT],
+    }
+
+
+@contextlib.contextmanager
+def _signals_interrupt() -> Iterator[None]:
+    """SIGTERM stops the flying as Ctrl-C does (``KeyboardInterrupt``); main thread only,
+    the previous handler restored."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, frame: FrameType | None) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@contextlib.contextmanager
+def _signals_wait() -> Iterator[Callable[[], bool]]:
+    """While the final files are written a Ctrl-C or SIGTERM waits for them; yields whether
+    one came."""
+    came = False
+
+    def note(signum: int, frame: FrameType | None) -> None:
+        nonlocal came
+        came = True
+
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: came
+        return
+    previous = {s: signal.signal(s, note) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield lambda: came
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)

@@ -1,0 +1,114 @@
+"""A sweep's figures (matplotlib's object API with the Agg canvas, never pyplot: no global
+figure state): a histogram of each headline metric, and each headline metric against each
+swept parameter, the runs that did not end ok marked in red.
+
+Headline metrics are the whole-run ones (the per-segment columns stay in the table: nine
+legs of fig4_hover times six errors would be 54 more panels), without ``physics_steps``
+(the simulated time says the same).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from tailsitter.sweep.results import atomic
+
+PLOTS = "plots"
+FAILED_COLOUR = "tab:red"
+OK_COLOUR = "tab:blue"
+COLUMNS = 3  # panels per figure row
+
+
+def headline(metrics: Sequence[str]) -> list[str]:
+    """The metrics plotted: whole-run ones, ``physics_steps`` left out."""
+    return [m for m in metrics if ".segments." not in m and m != "physics_steps"]
+
+
+def _file_name(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_") or "parameter"
+
+
+def _grid(panels: int, title: str) -> tuple[Figure, Any]:
+    rows = max(1, math.ceil(panels / COLUMNS))
+    cols = min(COLUMNS, max(1, panels))
+    fig = Figure(figsize=(4.0 * cols, 2.8 * rows + 0.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    fig.suptitle(title, fontsize=11)
+    return fig, fig.add_gridspec(rows, cols)
+
+
+def plot_sweep(
+    out: Path,
+    title: str,
+    statuses: Sequence[str],
+    samples: Mapping[str, Sequence[Any]],
+    metrics: Mapping[str, Sequence[float]],
+) -> list[Path]:
+    """Write ``plots/histograms.png`` and ``plots/vs_<parameter>.png`` (one per parameter)
+    into ``out``; returns the files written. Columns are in run order, one value per run."""
+    folder = out / PLOTS
+    folder.mkdir(exist_ok=True)
+    names = headline(list(metrics))
+    if not names or not statuses:
+        return []
+    ok = np.array([s == "ok" for s in statuses])
+    written = []
+    failed_count = int(np.count_nonzero(~ok))
+    fig, grid = _grid(len(names), f"{title}: {len(statuses)} runs, {failed_count} not ok (red)")
+    for i, name in enumerate(names):
+        ax = fig.add_subplot(grid[i // COLUMNS, i % COLUMNS])
+        values = np.asarray(metrics[name], dtype=np.float64)
+        finite = np.isfinite(values)
+        groups = [values[finite & ok], values[finite & ~ok]]
+        if finite.any():
+            lo, hi = float(values[finite].min()), float(values[finite].max())
+            bins = np.linspace(lo, hi if hi > lo else lo + 1.0, 21)
+            ax.hist(
+                groups,
+                bins=bins.tolist(),
+                stacked=True,
+                color=[OK_COLOUR, FAILED_COLOUR],
+                label=["ok", "not ok"],
+            )
+        ax.set_xlabel(name, fontsize=8)
+        ax.set_ylabel("runs")
+        ax.grid(True, alpha=0.3)
+    with atomic(folder / "histograms.png") as path:
+        fig.savefig(path, dpi=100, format="png")
+    written.append(folder / "histograms.png")
+    for parameter, column in samples.items():
+        fig, grid = _grid(len(names), f"{title}: each metric against {parameter} (red x: not ok)")
+        x, ticks = _positions(column)
+        for i, name in enumerate(names):
+            ax = fig.add_subplot(grid[i // COLUMNS, i % COLUMNS])
+            values = np.asarray(metrics[name], dtype=np.float64)
+            ax.plot(x[ok], values[ok], ".", color=OK_COLOUR, markersize=4)
+            ax.plot(x[~ok], values[~ok], "x", color=FAILED_COLOUR, markersize=5)
+            if ticks is not None:
+                ax.set_xticks(range(len(ticks)), ticks, fontsize=7)
+            ax.set_xlabel(parameter, fontsize=8)
+            ax.set_ylabel(name, fontsize=8)
+            ax.grid(True, alpha=0.3)
+        target = folder / f"vs_{_file_name(parameter)}.png"
+        with atomic(target) as path:
+            fig.savefig(path, dpi=100, format="png")
+        written.append(target)
+    return written
+
+
+def _positions(column: Sequence[Any]) -> tuple[np.ndarray, list[str] | None]:
+    """A parameter's values as x positions: numbers as they are, strings and booleans as the
+    index of their (sorted) category, with its label."""
+    if all(isinstance(v, int | float) and not isinstance(v, bool) for v in column):
+        return np.asarray(column, dtype=np.float64), None
+    labels = sorted({str(v) for v in column})
+    where = {label: i for i, label in enumerate(labels)}
+    return np.array([where[str(v)] for v in column], dtype=np.float64), labels

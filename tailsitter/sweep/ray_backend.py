@@ -1,0 +1,113 @@
+"""The Ray backend: each chunk one Ray task (:func:`~tailsitter.sweep.work.run_chunk`, the
+local backend's unit of work), on a cluster at ``address`` or on a local Ray started here.
+
+Ray is the engine: it places the tasks on the cluster's CPUs (one each), queues what does
+not fit, and retries a task whose worker died (``max_retries``); this module only submits
+the chunks and hands each one's outcomes on as it finishes (``ray.wait``). Ray is imported
+here and only when this backend runs, so the package works without it (the optional extra
+``cluster``). Every node needs ``tailsitter`` installed (the same version), and any vehicle
+or scenario file given by path at the same path.
+
+A Ray already initialised in this process (``ray.init`` by the caller, e.g. a test with
+``num_cpus=2``) is used as it is and left running; one this backend starts, it shuts down.
+An address whose port does not answer within 5 s is refused at once (``ray.init`` would
+wait minutes for it).
+"""
+
+from __future__ import annotations
+
+import importlib
+import socket
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from tailsitter.errors import InputError
+from tailsitter.scenario import Scenario
+from tailsitter.sweep.sampling import Job
+from tailsitter.sweep.work import Outcome, chunked, run_chunk
+
+TASK_RETRIES = 2  # a chunk whose worker process died is flown again this many times
+PROBE_TIMEOUT_S = 5.0  # for the cluster's port to answer
+
+
+def _ray() -> Any:
+    """The ``ray`` module, by name: the package type-checks and runs without it installed."""
+    try:
+        return importlib.import_module("ray")
+    except ImportError:
+        raise InputError(
+            "--backend", None, "ray is not installed: expected pip install 'tailsitter[cluster]'"
+        ) from None
+
+
+class RayBackend:
+    """Chunks as Ray tasks, on the cluster at ``address`` (None: a running Ray in this
+    process, else a local one started for the sweep). Entering connects (or starts) Ray;
+    leaving shuts down a Ray it started."""
+
+    name = "ray"
+
+    def __init__(self, address: str | None = None):
+        self.address = address
+        self._started = False
+
+    def __enter__(self) -> RayBackend:
+        ray = _ray()
+        if ray.is_initialized():
+            return self
+        if self.address is not None:
+            _probe(self.address)
+        try:
+            ray.init(address=self.address, include_dashboard=False)
+        except (ConnectionError, RuntimeError, ValueError) as error:
+            where = self.address or "a local Ray"
+            raise InputError(
+                "--address", None, f"cannot start or reach {where}: {' '.join(str(error).split())}"
+            ) from None
+        self._started = True
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._started:
+            _ray().shutdown()
+            self._started = False
+
+    def execute(self, base: Scenario, jobs: Sequence[Job], deliver: Callable[[list[Outcome]], None]) -> int:
+        ray = _ray()
+        if not ray.is_initialized():
+            raise RuntimeError("RayBackend.execute outside its with block")
+        cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        task = ray.remote(num_cpus=1, max_retries=TASK_RETRIES)(run_chunk)
+        shared = ray.put(base)  # one copy in the object store, not one per task
+        pending: dict[Any, int] = {}
+        try:
+            pending = {task.remote(shared, chunk): len(chunk) for chunk in chunked(jobs, cpus)}
+            lost = 0
+            while pending:
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                for ref in ready:
+                    size = pending.pop(ref)
+                    try:
+                        outcomes = ray.get(ref)
+                    except ray.exceptions.RayError:  # its worker died beyond the retries
+                        lost += size
+                        continue
+                    deliver(outcomes)
+            return lost
+        except BaseException:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            raise
+
+
+def _probe(address: str, timeout_s: float = PROBE_TIMEOUT_S) -> None:
+    """A cluster address's port must answer within ``timeout_s``: ``ray.init`` on a wrong one
+    waits for minutes. ``auto``, ``local`` and anything without a port are left to Ray."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as error:
+        reason = error.strerror or type(error).__name__
+        raise InputError("--address", None, f"{address}: no Ray cluster answers there ({reason})") from None

@@ -1,0 +1,177 @@
+"""The unit of work of every backend, :func:`run_chunk`, and the contract of a backend.
+
+A chunk is a few runs of one sweep. It is flown with :func:`tailsitter.batch.run_batch`
+(the copies in lockstep, each its single run bit for bit) when it can be: a 6-DOF plant and
+the copies sharing their control rate, duration and physics step. Otherwise, or when the
+batch raises (a copy that cannot be built, a bug), each run is flown on its own, so that one
+run that raises is one row saying so and the others are flown. Whatever runs it, a run's
+metrics are the same numbers bit for bit: the batch's copies are its single runs.
+
+A row's status: a flight's own (``ok``, ``crashed``, ``diverged``), ``invalid`` (the sampled
+values are refused by the scenario's validation: the message names the key) or ``error`` (the
+run raised: the message is the exception's type and text).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, Protocol
+
+from tailsitter.batch import copy_scenarios, run_batch
+from tailsitter.errors import InputError
+from tailsitter.scenario import Scenario
+from tailsitter.sweep.sampling import Job
+
+
+@dataclasses.dataclass(frozen=True)
+class Outcome:
+    """What flying one run gave: its status and message, the numeric metrics of its summary
+    flattened (:func:`flatten_metrics`), its wall-clock time (s; for a run flown in a batch,
+    the batch's time over its copies) and, for a run that did not end ``ok``, its summary."""
+
+    index: int
+    status: str
+    message: str
+    wall_time_s: float
+    metrics: Mapping[str, float]
+    summary: Mapping[str, Any] | None = None
+
+
+class Backend(Protocol):
+    """Flies ``jobs`` in chunks sized for its workers (:func:`chunked`) and hands each
+    chunk's outcomes to ``deliver`` in the calling thread as the chunk finishes (in any
+    order). Returns how many runs were lost (a worker process that died);
+    ``KeyboardInterrupt`` stops it, its workers stopped, and propagates.
+
+    A context manager: entered before the sweep's folder is claimed (a cluster that cannot be
+    reached is bad input found before anything is written), left when the sweep ends."""
+
+    name: str
+
+    def __enter__(self) -> Backend: ...
+
+    def __exit__(self, *exc: object) -> None: ...
+
+    def execute(
+        self, base: Scenario, jobs: Sequence[Job], deliver: Callable[[list[Outcome]], None]
+    ) -> int: ...
+
+
+_SKIPPED = {"index", "name", "start_s", "end_s"}  # a segment's label, not a measurement
+
+
+def flatten_metrics(summary: Mapping[str, Any]) -> dict[str, float]:
+    """Every numeric measurement of a run's summary under a dotted name: the simulated time,
+    the physics steps and each tracking and estimation error, e.g.
+    ``tracking.position_error_m.rms`` (m), ``tracking.segments.2.attitude_error_deg.max``
+    (deg, segment 2 by its index)."""
+    out: dict[str, float] = {}
+    for key in ("simulated_time_s", "physics_steps"):
+        if key in summary:
+            out[key] = float(summary[key])
+    for key in ("tracking", "estimation"):
+        if key in summary:
+            _flatten(summary[key], key, out)
+    return out
+
+
+def _flatten(value: Any, prefix: str, out: dict[str, float]) -> None:
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            _flatten(v, f"{prefix}.{k}", out)
+    elif isinstance(value, list | tuple):
+        for i, row in enumerate(value):
+            if isinstance(row, Mapping):
+                label = row.get("index", i)
+                for k, v in row.items():
+                    if k not in _SKIPPED:
+                        _flatten(v, f"{prefix}.{label}.{k}", out)
+    elif isinstance(value, int | float) and not isinstance(value, bool):
+        out[prefix] = float(value)
+
+
+def one_line(error: BaseException) -> str:
+    """An exception as one line: its type (unless it is bad input) and its text."""
+    text = " ".join(str(error).split())
+    return text if isinstance(error, InputError) else f"{type(error).__name__}: {text}"
+
+
+def _outcome(index: int, summary: Mapping[str, Any], wall_s: float) -> Outcome:
+    status = str(summary["status"])
+    return Outcome(
+        index,
+        status,
+        str(summary["message"]),
+        wall_s,
+        flatten_metrics(summary),
+        None if status == "ok" else summary,
+    )
+
+
+def run_one(base: Scenario, job: Job) -> Outcome:
+    """One run on its own; an exception is its row (``invalid`` for bad input, else
+    ``error``), never lost. ``KeyboardInterrupt`` propagates."""
+    start = time.perf_counter()
+    try:
+        if base.simulation.plant == "mujoco":
+            summary = run_batch(base, 1, seeds=[job.seed], overrides=[job.overrides], threads=1).summaries[0]
+        else:  # the point-mass model: no batch; the runner, writing nothing
+            from tailsitter.runner import run
+
+            scenario = copy_scenarios(base, 1, [job.seed], [job.overrides])[0]
+            result = run(scenario, None, rerun=False, csv=False, plot=False)
+            if result.status == "interrupted":  # the runner keeps a Ctrl-C as a status
+                raise KeyboardInterrupt
+            summary = result.summary
+    except InputError as error:
+        return Outcome(job.index, "invalid", one_line(error), time.perf_counter() - start, {})
+    except Exception as error:
+        return Outcome(job.index, "error", one_line(error), time.perf_counter() - start, {})
+    return _outcome(job.index, summary, time.perf_counter() - start)
+
+
+def run_chunk(base: Scenario, jobs: Sequence[Job], threads: int = 1) -> list[Outcome]:
+    """Fly ``jobs`` (see the module docstring); one outcome per job, in the jobs' order.
+    ``threads``: the batch's stepping threads."""
+    outcomes: dict[int, Outcome] = {}
+    flyable: list[Job] = []
+    for job in jobs:
+        try:  # what the scenario refuses is found per run, before any batch is built
+            copy_scenarios(base, 1, [job.seed], [job.overrides])
+        except InputError as error:
+            outcomes[job.index] = Outcome(job.index, "invalid", one_line(error), 0.0, {})
+        else:
+            flyable.append(job)
+    if len(flyable) > 1 and base.simulation.plant == "mujoco":
+        start = time.perf_counter()
+        try:
+            batch = run_batch(
+                base,
+                len(flyable),
+                seeds=[j.seed for j in flyable],
+                overrides=[j.overrides for j in flyable],
+                threads=threads,
+            )
+        except Exception:  # fly them one by one: the run that raises is then one row
+            pass
+        else:
+            wall = (time.perf_counter() - start) / len(flyable)
+            for job, summary in zip(flyable, batch.summaries, strict=True):
+                outcomes[job.index] = _outcome(job.index, summary, wall)
+    for job in flyable:
+        if job.index not in outcomes:
+            outcomes[job.index] = run_one(base, job)
+    return [outcomes[j.index] for j in jobs]
+
+
+MAX_CHUNK = 16  # runs per chunk at most: what a Ctrl-C or a dead worker can cost per worker
+
+
+def chunked(jobs: Sequence[Job], workers: int) -> list[list[Job]]:
+    """``jobs`` in consecutive chunks: about four per worker (so that the workers finish
+    together), 1 to :data:`MAX_CHUNK` runs each. How runs are chunked changes no number."""
+    size = max(1, min(MAX_CHUNK, math.ceil(len(jobs) / (4 * max(1, workers)))))
+    return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]

@@ -1,0 +1,645 @@
+"""Monte Carlo sweeps (tailsitter.sweep): the sampling against closed forms, the sweep file's
+one-line errors, a small sweep end to end (its rows are the runs `tailsitter run --set`
+flies), resume, failures as rows, the Wilson interval by hand."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import tomllib
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from tailsitter import batch, schema, seeding
+from tailsitter.cli import main
+from tailsitter.errors import InputError
+from tailsitter.runner import run
+from tailsitter.scenario import Scenario, load_scenario
+from tailsitter.sweep import LocalBackend, Sweep, load_sweep, run_sweep
+from tailsitter.sweep import work as sweep_work
+from tailsitter.sweep.replay import failure_folder, to_toml
+from tailsitter.sweep.results import Row
+from tailsitter.sweep.sampling import Job, job, run_stream
+from tailsitter.sweep.stats import percentiles, wilson_interval
+from tailsitter.sweep.work import Outcome, flatten_metrics
+
+# Four 2 s flights of Fig. 4's take-off (2000 physics steps each, ~0.03 s a run once compiled).
+SMALL = """
+description = "four short Fig. 4 take-offs, the flown mass and thrust coefficient varied"
+scenario = "fig4_hover"
+runs = 4
+seed = 7
+
+[set]
+simulation.duration_s = 2.0
+
+[[parameters]]
+name = "mass_scale"
+key = "model_error.overrides.mass.mass_kg"
+distribution = "uniform"
+low = 0.8
+high = 1.2
+relative = "scale"
+
+[[parameters]]
+key = "model_error.overrides.propeller.thrust_coefficient"
+distribution = "normal"
+mean = 0.105
+std = 0.005
+"""
+NOMINAL_MASS_KG = 0.35  # models/pogo.toml [mass]
+CT = "model_error.overrides.propeller.thrust_coefficient"
+
+
+def _file(folder: Path, text: str, name: str = "sweep.toml") -> Path:
+    path = folder / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _sweep(folder: Path, text: str, name: str = "sweep.toml") -> Sweep:
+    return load_sweep(_file(folder, text, name))
+
+
+def _parameters(body: str, runs: int = 1000, seed: int = 11) -> str:
+    """A sweep of ``runs`` over fig4_hover with the given [[parameters]] tables."""
+    return f'description = "sampling"\nscenario = "fig4_hover"\nruns = {runs}\nseed = {seed}\n{body}'
+
+
+def _samples(sweep: Sweep, column: str, n: int) -> np.ndarray:
+    return np.array([job(sweep, i).samples[column] for i in range(n)], dtype=np.float64)
+
+
+def _same_rows(a: Sequence[Row], b: Sequence[Row]) -> bool:
+    """Rows equal value for value (NaN equal to NaN), the wall time aside."""
+    if len(a) != len(b):
+        return False
+    for x, y in zip(a, b, strict=True):
+        keys = set(x) - {"wall_time_s"}
+        if keys != set(y) - {"wall_time_s"}:
+            return False
+        for k in keys:
+            u, v = x[k], y[k]
+            if not (
+                u == v or (isinstance(u, float) and isinstance(v, float) and math.isnan(u) and math.isnan(v))
+            ):
+                return False
+    return True
+
+
+# --- sampling ------------------------------------------------------------------------------
+
+N = 4000  # draws per moment test: the tolerances below are 5 standard errors at this N
+
+
+def test_a_runs_stream_is_the_index_th_child_of_the_named_stream() -> None:
+    """run_stream(seed, name, i) is the i-th SeedSequence.spawn child of seeding.stream's
+    sequence: so it is the documented stream, and it depends on (seed, name, i) only."""
+    parent = seeding.stream(5, "sweep.mass").bit_generator.seed_seq
+    assert isinstance(parent, np.random.SeedSequence)
+    children = parent.spawn(4)
+    for i, child in enumerate(children):
+        expected = np.random.default_rng(child).random(3)
+        assert np.array_equal(run_stream(5, "sweep.mass", i).random(3), expected)
+    assert run_stream(5, "sweep.mass", 0).random() != run_stream(5, "sweep.mass", 1).random()
+    assert run_stream(5, "sweep.mass", 0).random() != run_stream(6, "sweep.mass", 0).random()
+
+
+def test_uniform_moments_and_bounds(tmp_path: Path) -> None:
+    """U(0.8, 1.2): mean 1.0 and variance 0.4^2/12; the standard error of the mean is
+    sigma/sqrt(N) = 0.0018 and of the variance sigma^2 sqrt(2/N) ~ 3e-4 (its kurtosis is lower
+    than a normal's, so this bounds it); 5 of them are the tolerances. Every draw in bounds.
+    Consecutive runs uncorrelated: |r| < 5/sqrt(N)."""
+    body = '[[parameters]]\nname = "u"\nkey = "model_error.overrides.mass.mass_kg"\n'
+    body += 'distribution = "uniform"\nlow = 0.8\nhigh = 1.2\nrelative = "scale"\n'
+    x = _samples(_sweep(tmp_path, _parameters(body, runs=N)), "u", N)
+    sigma = 0.4 / math.sqrt(12.0)
+    assert np.all((x >= 0.8) & (x < 1.2))
+    assert abs(x.mean() - 1.0) < 5.0 * sigma / math.sqrt(N)
+    assert abs(x.var() - sigma**2) < 5.0 * sigma**2 * math.sqrt(2.0 / N)
+    assert abs(np.corrcoef(x[:-1], x[1:])[0, 1]) < 5.0 / math.sqrt(N)
+
+
+def test_normal_moments(tmp_path: Path) -> None:
+    """N(0.105, 0.005): the mean within 5 sigma/sqrt(N), the standard deviation within
+    5 sigma/sqrt(2N) (the standard error of a normal sample's std)."""
+    body = f'[[parameters]]\nkey = "{CT}"\ndistribution = "normal"\nmean = 0.105\nstd = 0.005\n'
+    x = _samples(_sweep(tmp_path, _parameters(body, runs=N)), CT, N)
+    assert abs(x.mean() - 0.105) < 5.0 * 0.005 / math.sqrt(N)
+    assert abs(x.std(ddof=1) - 0.005) < 5.0 * 0.005 / math.sqrt(2.0 * N)
+
+
+def test_log_uniform_moments_and_bounds(tmp_path: Path) -> None:
+    """log-uniform on [0.1, 4]: ln x is U(ln a, ln b), so the mean of ln x is the log of the
+    geometric mean; E[x] = (b - a) / ln(b/a) = 1.057, sd = sqrt((b^2-a^2)/(2 ln(b/a)) - E^2);
+    each within 5 standard errors (sd / sqrt(N))."""
+    key = "controller.position.natural_frequency_rad_s"
+    body = f'[[parameters]]\nkey = "{key}"\ndistribution = "log_uniform"\nlow = 0.1\nhigh = 4.0\n'
+    sweep = _sweep(tmp_path, _parameters(body, runs=N))
+    a, b = 0.1, 4.0
+    x = _samples(sweep, key, N)
+    assert np.all((x >= a) & (x <= b))
+    log_sd = (math.log(b) - math.log(a)) / math.sqrt(12.0)
+    assert abs(np.log(x).mean() - 0.5 * (math.log(a) + math.log(b))) < 5.0 * log_sd / math.sqrt(N)
+    mean = (b - a) / math.log(b / a)
+    sd = math.sqrt((b * b - a * a) / (2.0 * math.log(b / a)) - mean * mean)
+    assert abs(x.mean() - mean) < 5.0 * sd / math.sqrt(N)
+
+
+def test_weighted_choice_frequencies(tmp_path: Path) -> None:
+    """Weights 1:3 on two values: each frequency within 5 sqrt(p (1 - p) / N) of p."""
+    body = '[[parameters]]\nkey = "simulation.aero"\ndistribution = "choice"\n'
+    body += 'values = ["hover", "none"]\nweights = [1.0, 3.0]\n'
+    sweep = _sweep(tmp_path, _parameters(body, runs=N))
+    drawn = [job(sweep, i).samples["simulation.aero"] for i in range(N)]
+    share = drawn.count("none") / N
+    assert set(drawn) == {"hover", "none"}
+    assert abs(share - 0.75) < 5.0 * math.sqrt(0.75 * 0.25 / N)
+
+
+def test_grid_runs_every_point_equally_often_in_file_order(tmp_path: Path) -> None:
+    """Two grids (3 evenly spaced points, 2 given): run i is point i mod 6 of the product,
+    the first grid slowest; each point flown runs / 6 times, a random parameter drawn anew."""
+    body = '[[parameters]]\nkey = "controller.position.tilt_limit_deg"\ndistribution = "grid"\n'
+    body += "low = 10.0\nhigh = 20.0\ncount = 3\n"
+    body += (
+        '[[parameters]]\nkey = "simulation.backend"\ndistribution = "grid"\nvalues = ["native", "python"]\n'
+    )
+    body += '[[parameters]]\nkey = "controller.rate_hz"\ndistribution = "choice"\nvalues = [100.0, 200.0]\n'
+    sweep = _sweep(tmp_path, _parameters(body, runs=12))
+    points = [
+        (
+            job(sweep, i).samples["controller.position.tilt_limit_deg"],
+            job(sweep, i).samples["simulation.backend"],
+        )
+        for i in range(12)
+    ]
+    expected = [(t, b) for t in (10.0, 15.0, 20.0) for b in ("native", "python")]
+    assert points == expected * 2
+    assert job(sweep, 3).overrides["controller.position.tilt_limit_deg"] == 15.0
+
+
+def test_a_runs_sample_depends_on_its_index_only(tmp_path: Path) -> None:
+    """The same file loaded twice gives the same jobs; 8 runs are the first 8 of 200; a
+    parameter added after the others changes none of their draws (its own stream)."""
+    small = _sweep(tmp_path, SMALL)
+    again = _sweep(tmp_path, SMALL, "again.toml")
+    many = _sweep(tmp_path, SMALL.replace("runs = 4", "runs = 200"), "many.toml")
+    extra = SMALL + '\n[[parameters]]\nkey = "controller.position.tilt_limit_deg"\n'
+    extra += 'distribution = "uniform"\nlow = 15.0\nhigh = 25.0\n'
+    more = _sweep(tmp_path, extra, "more.toml")
+    for i in range(4):
+        assert job(small, i) == job(again, i) == job(many, i)
+        assert {
+            k: v for k, v in job(more, i).samples.items() if k != "controller.position.tilt_limit_deg"
+        } == dict(job(small, i).samples)
+    seeds = {job(many, i).seed for i in range(200)}
+    assert len(seeds) == 200  # each run its own simulation seed
+    j = job(small, 0)
+    assert j.overrides["model_error.overrides.mass.mass_kg"] == NOMINAL_MASS_KG * float(
+        j.samples["mass_scale"]
+    )
+
+
+def test_a_scaled_vector_keeps_its_shape(tmp_path: Path) -> None:
+    """A vector scaled by one factor (the inertia: its triangle inequality kept); an offset on
+    several keys moves each by the same amount."""
+    body = '[[parameters]]\nname = "inertia"\nkey = "model_error.overrides.mass.inertia_kg_m2"\n'
+    body += 'distribution = "uniform"\nlow = 0.8\nhigh = 1.2\nrelative = "scale"\n'
+    body += '[[parameters]]\nname = "aft_m"\nkeys = ["model_error.overrides.propeller.x_m", '
+    body += '"model_error.overrides.wing.trailing_edge_x_m"]\n'
+    body += 'distribution = "uniform"\nlow = -0.04\nhigh = 0.04\nrelative = "offset"\n'
+    j = job(_sweep(tmp_path, _parameters(body, runs=10)), 3)
+    k = float(j.samples["inertia"])
+    assert j.overrides["model_error.overrides.mass.inertia_kg_m2"] == [0.0018 * k, 0.017 * k, 0.017 * k]
+    d = float(j.samples["aft_m"])
+    assert j.overrides["model_error.overrides.propeller.x_m"] == 0.30 + d
+    assert j.overrides["model_error.overrides.wing.trailing_edge_x_m"] == -0.38 + d
+
+
+def test_the_builtin_sweep_loads_and_varies_twenty_percent() -> None:
+    """hover_robustness: fig4_hover's flown vehicle within +-20 %: mass 0.28-0.42 kg, the
+    inertia and CT by factors 0.8-1.2, the CM +-0.0469 m (20 % of its 0.2345 m behind the
+    root leading edge)."""
+    sweep = load_sweep("hover_robustness")
+    assert sweep.base.name == "fig4_hover"
+    assert sweep.spec.runs == 200
+    for i in range(50):
+        s = job(sweep, i).samples
+        for name in ("mass_scale", "inertia_scale", "thrust_coefficient_scale"):
+            assert 0.8 <= float(s[name]) < 1.2
+        assert abs(float(s["cm_aft_shift_m"])) <= 0.0469
+    root_le = sweep.base.vehicle_params().wing.leading_edge_x_m(0.0)
+    assert math.isclose(0.2 * root_le, 0.0469, abs_tol=1e-4)
+
+
+# --- statistics ----------------------------------------------------------------------------
+
+
+def test_wilson_interval_by_hand() -> None:
+    """8 of 10, z = 1.96: p = 0.8, z^2/n = 0.38415, centre (0.8 + 0.192073) / 1.384146 =
+    0.716740, half 1.959964 / 1.384146 * sqrt(0.016 + 0.00960365) = 0.226573: [0.4902, 0.9433]
+    (the textbook value). 0 of 10: [0, 2 * 0.192073 / 1.384146 / 2 ...] = [0, 0.2775]."""
+    low, high = wilson_interval(8, 10)
+    assert low == pytest.approx(0.490162, abs=1e-6)
+    assert high == pytest.approx(0.943318, abs=1e-6)
+    assert wilson_interval(0, 10) == pytest.approx((0.0, 0.277533), abs=1e-6)
+    assert wilson_interval(10, 10)[1] == 1.0
+    assert wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def test_percentiles_skip_missing_values() -> None:
+    stats = percentiles({"m": [float(v) for v in range(101)] + [math.nan]})
+    assert stats["m"] == {"n": 101, "p5": 5.0, "p50": 50.0, "p95": 95.0}
+
+
+def test_flattened_metrics_name_every_number() -> None:
+    summary = {
+        "status": "ok",
+        "simulated_time_s": 2.0,
+        "tracking": {
+            "position_error_m": {"rms": 0.1, "max": 0.3, "final": 0.2},
+            "segments": [{"index": 1, "name": "leg", "start_s": 0.0, "end_s": 1.0, "x_m": {"rms": 0.5}}],
+        },
+    }
+    assert flatten_metrics(summary) == {
+        "simulated_time_s": 2.0,
+        "tracking.position_error_m.rms": 0.1,
+        "tracking.position_error_m.max": 0.3,
+        "tracking.position_error_m.final": 0.2,
+        "tracking.segments.1.x_m.rms": 0.5,
+    }
+
+
+def test_toml_writer_round_trips_a_scenario() -> None:
+    """The replay files' writer: every table, array of tables, float (inf included) and
+    string of a scenario read back equal."""
+    table = schema.as_table(load_scenario("hover_turbulence"), omit_none=True)
+    table["odd key"] = 'quote " and \\ backslash'
+    table["big"] = [math.inf, -0.0, 1e-300, 0.1 + 0.2]
+    assert tomllib.loads(to_toml(table)) == table
+
+
+# --- the sweep file's errors ---------------------------------------------------------------
+
+_UNIFORM = '[[parameters]]\nkey = "model_error.overrides.mass.mass_kg"\ndistribution = "uniform"\n'
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        (SMALL.replace("runs = 4", "runz = 4"), "runz: unknown key; expected one of:"),
+        (SMALL.replace("runs = 4\n", ""), "runs: missing; expected an integer"),
+        (SMALL.replace('"normal"', '"gaussian"'), "parameters[1].distribution: expected one of 'uniform'"),
+        (SMALL.replace("high = 1.2", "high = 0.7"), "parameters[0].high: expected a number > low = 0.8"),
+        (SMALL.replace("std = 0.005", "std = 0.005\nlow = 0.1"), "parameters[1].low: not used by a normal"),
+        (SMALL.replace("std = 0.005", "std = -1.0"), "parameters[1].std: expected a number > 0"),
+        (
+            SMALL.replace("mass.mass_kg", "mass.mass_g"),
+            "parameters[0].key: model_error.overrides.mass.mass_g: relative = 'scale' needs a nominal",
+        ),
+        (
+            SMALL.replace("model_error.overrides.propeller", "simulation.propeller"),
+            "simulation.propeller: unknown key",
+        ),
+        (
+            SMALL.replace("duration_s = 2.0", "duration_s = -1.0"),
+            "set.simulation.duration_s: expected a number > 0",
+        ),
+        (
+            SMALL.replace('scenario = "fig4_hover"', 'scenario = "fig5"'),
+            "scenario: no such built-in scenario",
+        ),
+        (
+            _parameters(_UNIFORM.replace("uniform", "choice") + 'values = [1.0, "a"]\n', runs=4),
+            "parameters[0].values: expected values of one kind",
+        ),
+        (
+            _parameters(
+                '[[parameters]]\nkey = "initial.throttle"\ndistribution = "uniform"\nlow = 0.9\n'
+                'high = 1.1\nrelative = "scale"\n',
+                runs=4,
+            ),
+            "initial.throttle: relative = 'scale' needs a nominal number",
+        ),
+        (
+            _parameters(
+                '[[parameters]]\nkey = "simulation.seed"\ndistribution = "choice"\nvalues = [1, 2]\n'
+            ),
+            "parameters[0].key: each run's seed comes from the sweep's seed",
+        ),
+        (
+            _parameters(
+                '[[parameters]]\nkey = "simulation.aero"\ndistribution = "grid"\n'
+                'values = ["hover", "none", "full"]\n',
+                runs=4,
+            ),
+            "runs: expected a multiple of the grid's 3 points",
+        ),
+        (
+            _parameters(
+                _UNIFORM + "low = 0.5\nhigh = 0.6\n" + _UNIFORM + 'name = "m"\nlow = 0.4\nhigh = 0.5\n'
+            ),
+            "parameters[1].key: 'model_error.overrides.mass.mass_kg' is also swept by parameters[0]",
+        ),
+        (
+            _parameters(_UNIFORM + "low = -0.2\nhigh = 0.1\n"),
+            "mass.mass_kg: expected a number > 0, got -0.05 (with the distribution's centre, -0.05)",
+        ),
+    ],
+)
+def test_a_bad_sweep_file_is_one_line_naming_the_file_and_key(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, fragment: str
+) -> None:
+    path = _file(tmp_path, text)
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    assert err.startswith(f"tailsitter: {path}"), err
+    assert fragment in err, err
+    assert "Traceback" not in err
+    assert not (tmp_path / "out").exists()  # refused before anything is made
+
+
+def test_errors_point_at_the_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    text = SMALL.replace("high = 1.2", "high = 0.7")
+    path = _file(tmp_path, text)
+    line = next(i for i, t in enumerate(text.splitlines(), start=1) if t == "high = 0.7")
+    assert main(["sweep", str(path)]) == 2
+    assert capsys.readouterr().err.startswith(f"tailsitter: {path}:{line}: parameters[0].high:")
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (
+            ["sweep", "no_such_sweep"],
+            "no_such_sweep: no such built-in sweep; expected one of: hover_robustness",
+        ),
+        (["sweep", "hover_robustness", "--workers", "0"], "--workers: 0: expected 1 or more"),
+        (["sweep", "hover_robustness", "--threads", "0"], "--threads: 0: expected 1 or more"),
+        (["sweep", "hover_robustness", "--address", "x:1"], "--address: a Ray cluster's address"),
+        (["sweep", "hover_robustness", "--resume"], "--resume: expected --out DIR"),
+    ],
+)
+def test_bad_command_lines(capsys: pytest.CaptureFixture[str], args: list[str], fragment: str) -> None:
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert fragment in err, err
+    assert "Traceback" not in err
+
+
+def test_an_unknown_backend_is_refused_by_the_parser(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main(["sweep", "hover_robustness", "--backend", "slurm"])
+    assert exit_.value.code == 2
+    assert "invalid choice: 'slurm'" in capsys.readouterr().err
+
+
+# --- sweeps flown --------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory: pytest.TempPathFactory) -> tuple[Sweep, list[Row], Path]:
+    """SMALL flown once in this process (the reference rows)."""
+    folder = tmp_path_factory.mktemp("small")
+    sweep = load_sweep(_file(folder, SMALL))
+    result = run_sweep(sweep, folder / "out", LocalBackend(1), stream=_quiet())
+    assert result.complete
+    assert not result.interrupted
+    return sweep, result.rows, folder / "out"
+
+
+def _quiet() -> io.StringIO:
+    """A stderr stand-in that is not a terminal (no bar) and keeps the progress lines."""
+    return io.StringIO()
+
+
+def test_a_small_sweep_writes_its_rows_summary_and_plots(small: tuple[Sweep, list[Row], Path]) -> None:
+    """Four rows, in run order, each with its index, seed, samples in bounds and metrics; the
+    Parquet and CSV files hold the same numbers exactly; sweep.json's rate, interval and
+    percentiles are those of the rows."""
+    sweep, rows, out = small
+    assert [r["run"] for r in rows] == [0, 1, 2, 3]
+    assert [r["seed"] for r in rows] == [job(sweep, i).seed for i in range(4)]
+    assert all(r["status"] == "ok" and r["message"] == "completed 2 s" for r in rows)
+    assert all(0.8 <= r["mass_scale"] < 1.2 for r in rows)
+    assert all(r["simulated_time_s"] == pytest.approx(2.0) and r["physics_steps"] == 2000.0 for r in rows)
+    assert all(r["tracking.position_error_m.rms"] > 0.0 for r in rows)
+    parquet = pq.read_table(out / "runs.parquet").to_pylist()
+    assert _same_rows(parquet, rows)
+    with (out / "runs.csv").open(encoding="utf-8") as f:
+        text_rows = list(csv.DictReader(f))
+    assert [float(r["tracking.position_error_m.max"]) for r in text_rows] == [
+        r["tracking.position_error_m.max"] for r in rows
+    ]
+    report = json.loads((out / "sweep.json").read_text())
+    assert report["state"] == "complete"
+    assert report["success"]["ok"] == 4
+    assert report["success"]["ci95"] == pytest.approx(list(wilson_interval(4, 4)))
+    rms = [r["tracking.position_error_m.rms"] for r in rows]
+    assert report["metrics"]["tracking.position_error_m.rms"]["p50"] == float(np.percentile(rms, 50))
+    assert report["fingerprint"] == sweep.fingerprint
+    for name in ("histograms.png", "vs_mass_scale.png", f"vs_{CT}.png"):
+        assert (out / "plots" / name).stat().st_size > 10_000, name
+
+
+def test_a_row_is_the_run_tailsitter_run_flies(small: tuple[Sweep, list[Row], Path]) -> None:
+    """Run 2's metrics are those of `tailsitter run fig4_hover --set ... --seed ...` with its
+    sampled values written out as text: bit for bit, through the other code path."""
+    sweep, rows, _ = small
+    j = job(sweep, 2)
+    sets = ["simulation.duration_s=2.0", *(f"{k}={v!r}" for k, v in j.overrides.items())]
+    single = run(load_scenario("fig4_hover", sets, seed=j.seed), None)
+    expected = flatten_metrics(single.summary)
+    assert {k: rows[2][k] for k in expected} == expected
+    assert rows[2]["model_error.overrides.propeller.thrust_coefficient"] == j.overrides[CT]
+
+
+def test_the_command_on_two_processes_gives_the_same_rows(
+    small: tuple[Sweep, list[Row], Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`tailsitter sweep` on a pool of two worker processes (other chunks, other processes,
+    any order) writes the rows flown in this process; it prints one line with the rate."""
+    sweep, rows, _ = small
+    out = tmp_path / "out"
+    assert main(["sweep", sweep.spec.source, "--out", str(out), "--workers", "2", "--no-plot"]) == 0
+    assert _same_rows(pq.read_table(out / "runs.parquet").to_pylist(), rows)
+    printed = capsys.readouterr().out
+    assert printed.startswith("sweep: 4 of 4 runs of fig4_hover, 4 ok (100.0%, 95% CI 51.0%-100.0%, Wilson);")
+    assert f"results in {out}" in printed
+    assert not (out / "plots").exists()
+
+
+def test_one_process_on_two_threads_gives_the_same_rows(
+    small: tuple[Sweep, list[Row], Path], tmp_path: Path
+) -> None:
+    """All four runs in one chunk, a batch stepped on two threads in this process: the rows."""
+    sweep, rows, _ = small
+    result = run_sweep(sweep, tmp_path / "out", LocalBackend(1, threads=2), stream=_quiet(), plot=False)
+    assert _same_rows(result.rows, rows)
+
+
+class _Counting:
+    """The local backend, counting which runs it was asked to fly."""
+
+    name = "local"
+
+    def __init__(self) -> None:
+        self.flown: list[int] = []
+        self._inner = LocalBackend(1)
+
+    def __enter__(self) -> _Counting:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        pass
+
+    def execute(self, base: Scenario, jobs: Sequence[Job], deliver: Callable[[list[Outcome]], None]) -> int:
+        self.flown += [j.index for j in jobs]
+        return self._inner.execute(base, jobs, deliver)
+
+
+def test_an_interrupted_sweep_resumes_with_only_the_missing_runs(
+    small: tuple[Sweep, list[Row], Path], tmp_path: Path
+) -> None:
+    """A Ctrl-C after the first chunk (one run) keeps that row; --resume flies runs 1-3 only
+    and the rows are the uninterrupted sweep's."""
+    sweep, rows, _ = small
+    out = tmp_path / "out"
+
+    def interrupt(new: list[Row]) -> None:
+        raise KeyboardInterrupt
+
+    first = run_sweep(sweep, out, LocalBackend(1), stream=_quiet(), on_rows=interrupt, plot=False)
+    assert first.interrupted
+    assert [r["run"] for r in first.rows] == [0]
+    assert json.loads((out / "sweep.json").read_text())["state"] == "incomplete"
+    assert len(pq.read_table(out / "runs.parquet")) == 1
+    counting = _Counting()
+    second = run_sweep(sweep, out, counting, resume=True, stream=_quiet(), plot=False)
+    assert counting.flown == [1, 2, 3]
+    assert second.flown == 3
+    assert second.complete
+    assert _same_rows(pq.read_table(out / "runs.parquet").to_pylist(), rows)
+    again = _Counting()
+    assert run_sweep(sweep, out, again, resume=True, stream=_quiet(), plot=False).flown == 0
+    assert again.flown == []
+
+
+def test_resume_refuses_another_sweeps_folder(small: tuple[Sweep, list[Row], Path], tmp_path: Path) -> None:
+    _, _, out = small
+    other = _sweep(tmp_path, SMALL.replace("seed = 7", "seed = 8"))
+    with pytest.raises(InputError, match="holds another sweep"):
+        run_sweep(other, out, LocalBackend(1), resume=True)
+    with pytest.raises(InputError, match=r"is not empty \(.*\): expected a new folder, or --resume"):
+        run_sweep(other, out, LocalBackend(1))
+
+
+def test_a_run_that_raises_is_a_row_and_the_others_are_flown(
+    small: tuple[Sweep, list[Row], Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The batch API raising for run 1's seed: the chunk is flown run by run, run 1 is an
+    error row with the exception, runs 0, 2, 3 are the reference rows."""
+    sweep, rows, _ = small
+    bad_seed = job(sweep, 1).seed
+    real = batch.run_batch
+
+    def flaky(scenario: Scenario, n: int, **kwargs: Any) -> Any:
+        if bad_seed in kwargs["seeds"]:
+            raise RuntimeError("the physics blew up")
+        return real(scenario, n, **kwargs)
+
+    monkeypatch.setattr("tailsitter.sweep.work.run_batch", flaky)
+    result = run_sweep(sweep, tmp_path / "out", LocalBackend(1), stream=_quiet(), plot=False)
+    assert result.complete
+    error = result.rows[1]
+    assert error["status"] == "error"
+    assert error["message"] == "RuntimeError: the physics blew up"
+    assert "tracking.position_error_m.rms" not in error  # it has no metrics: NaN in the table
+    assert math.isnan(
+        pq.read_table(tmp_path / "out" / "runs.parquet").to_pylist()[1]["tracking.position_error_m.rms"]
+    )
+    assert _same_rows([result.rows[i] for i in (0, 2, 3)], [rows[i] for i in (0, 2, 3)])
+    # One chunk of all four, as a bigger sweep's chunks are: the batch falls back to singles.
+    outcomes = sweep_work.run_chunk(sweep.base, [job(sweep, i) for i in range(4)])
+    assert [o.status for o in outcomes] == ["ok", "error", "ok", "ok"]
+    for i in (0, 2, 3):
+        assert dict(outcomes[i].metrics) == {k: rows[i][k] for k in outcomes[i].metrics}
+        assert len(outcomes[i].metrics) == len(rows[i]) - 7  # run, seed, status, message, wall, 2 samples
+
+
+FAILING = """
+description = "1 s from 20 m up, at rest or spinning at 150 rad/s about each axis; a refused mass"
+scenario = "fig4_hover"
+runs = 8
+seed = 1
+
+[set]
+simulation.duration_s = 1.0
+initial.on_ground = false
+initial.altitude_m = 20.0
+
+[[parameters]]
+name = "spin_rad_s"
+key = "initial.body_rates_rad_s"
+distribution = "grid"
+values = [0.0, 150.0]
+relative = "offset"
+
+[[parameters]]
+key = "model_error.overrides.mass.mass_kg"
+distribution = "choice"
+values = [0.35, -1.0]
+"""
+
+
+def test_failures_are_rows_and_keep_failures_replays_them(tmp_path: Path) -> None:
+    """Spinning at 150 rad/s (past the monitor's 100) it has diverged at t = 0 (a failed row);
+    a negative mass is refused (an invalid row naming the key). --keep-failures leaves each
+    failed run's scenario, which `tailsitter run` flies to the same end, bit for bit."""
+    sweep = _sweep(tmp_path, FAILING)
+    out = tmp_path / "out"
+    result = run_sweep(sweep, out, LocalBackend(1), keep_failures=True, stream=_quiet(), plot=False)
+    by_status: dict[str, list[Row]] = {}
+    for r in result.rows:
+        by_status.setdefault(r["status"], []).append(r)
+    invalid = by_status.pop("invalid")
+    assert all(r["model_error.overrides.mass.mass_kg"] == -1.0 for r in invalid)
+    assert all("mass.mass_kg: expected a number > 0" in r["message"] for r in invalid)
+    ok = by_status.pop("ok")
+    assert ok
+    assert all(r["spin_rad_s"] == 0.0 for r in ok)
+    failed = by_status.pop("diverged")
+    assert not by_status
+    assert all(r["spin_rad_s"] == 150.0 for r in failed)
+    assert all("body rate 150 rad/s exceeds 100 rad/s at t = 0.00 s" in r["message"] for r in failed)
+    report = json.loads((out / "sweep.json").read_text())
+    assert report["success"]["ok"] == len(ok)
+    assert report["success"]["runs"] == 8
+    crashed = failed[0]
+    replay = failure_folder(out, crashed["run"]) / "scenario.toml"
+    flown = run(load_scenario(replay), None)
+    assert flown.status == crashed["status"]
+    metrics = flatten_metrics(flown.summary)
+    assert {k: crashed[k] for k in metrics} == metrics
+    assert json.loads((replay.parent / "summary.json").read_text())["status"] == crashed["status"]
+    assert (failure_folder(out, invalid[0]["run"]) / "overrides.toml").is_file()
+
+
+def test_progress_lines_when_not_a_terminal(small: tuple[Sweep, list[Row], Path], tmp_path: Path) -> None:
+    """No bar off a terminal: a plain line per tenth of the runs (here each of the four)."""
+    sweep, _, _ = small
+    stream = _quiet()
+    run_sweep(sweep, tmp_path / "out", LocalBackend(1), stream=stream, plot=False)
+    lines = stream.getvalue().splitlines()
+    assert lines[-1].startswith("sweep: 4/4 runs (100%), 0 failed,")
+    assert len(lines) == 4  # 1/4 to 4/4: each a new tenth
+    assert "\r" not in stream.getvalue()
