@@ -90,9 +90,10 @@ def fly(
     Pass a preallocated ``log`` to keep what was flown if the loop raises. ``safety`` looks
     at every tick and may end the flight (:class:`FlightEnded`); ``monitor`` (progress,
     outputs) is called after it, every tick, or once per block of ticks (at most
-    :data:`COMPILED_BLOCK_TICKS`, at least twenty a flight) where the loop runs compiled: with ``safety`` given, for the configuration
+    :data:`COMPILED_BLOCK_TICKS`, at least twenty a flight) where the loop runs compiled:
+    with ``safety`` given, for the configuration
     :class:`~tailsitter.compiled_flight.CompiledFlight` is the twin of (the paper's hover
-    case, ``backend = "native"``; the same log bit for bit).
+    model under a compiled policy, ``backend = "native"``; the same log bit for bit).
     """
     n = substeps(policy.rate_hz, sim.timestep_s)
     ticks = round(duration_s * policy.rate_hz)
