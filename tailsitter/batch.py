@@ -14,18 +14,20 @@ carries, so it is installed once for the batch. With the Python callbacks
 (``backend = "python"``) the copies step one after the other, each with its own.
 
 A copy that crashes, diverges or leaves the envelope ends alone: its status says what
-happened, the others go on, and their flights are the single runs' bit for bit
+happened (``crashed``, ``diverged``; ``error`` with the exception when its flight raised
+anything else, a bug), the others go on, and their flights are the single runs' bit for bit
 (``tests/test_batch.py``).
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import ctypes
 import dataclasses
 import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
 import mujoco
@@ -193,11 +195,9 @@ def _start(scenario: Scenario) -> _Copy:
     copy = _Copy(scenario, sim, policy, log, SafetyMonitor(sim), every, state, Command(0.0))
     copy.message = f"completed {scenario.simulation.duration_s:g} s"
     copy.time_s = state.time_s
-    try:
+    with _ending(copy):
         copy.command = policy.act(state.time_s, state)
         _record(copy, 0)
-    except (FlightEnded, DivergenceError) as error:
-        _end(copy, error)
     copy.flight = CompiledFlight.attach(sim, policy, log, copy.monitor, every)
     return copy
 
@@ -217,9 +217,20 @@ def _end(copy: _Copy, error: FlightEnded | DivergenceError) -> None:
         copy.status, copy.message = "diverged", str(error)
 
 
-def _step_all(copies: list[_Copy], n_sub: int) -> None:
-    for c in copies:
-        mujoco.mj_step(c.sim.model, c.sim.data, n_sub)
+def _on_pool(
+    pool: concurrent.futures.ThreadPoolExecutor,
+    work: Callable[[list[_Copy]], None],
+    shares: list[list[_Copy]],
+) -> None:
+    """``work`` on each share, one task per worker (a task per copy costs more than its
+    steps); returns once every task has finished, even when the caller is interrupted (the
+    callback installed for their steps must outlive them)."""
+    futures = [pool.submit(work, share) for share in shares]
+    try:
+        for future in futures:
+            future.result()
+    finally:
+        concurrent.futures.wait(futures)
 
 
 def _fly(
@@ -229,28 +240,31 @@ def _fly(
     pool: concurrent.futures.ThreadPoolExecutor | None,
     workers: int = 1,
 ) -> None:
+    def step_all(share: list[_Copy]) -> None:
+        for c in share:
+            mujoco.mj_step(c.sim.model, c.sim.data, n_sub)
+
     for tick in range(1, ticks + 1):
+        for c in copies:
+            if c.live:
+                with _ending(c):
+                    c.start_s = c.sim.begin_step(c.command, n_sub)
         live = [c for c in copies if c.live]
         if not live:
             return
-        for c in live:
-            c.start_s = c.sim.begin_step(c.command, n_sub)
         if pool is None:  # each with its own (Python) callback, one after the other
             for c in live:
                 callback = c.sim.callback
                 with suspended() if callback is None else installed(callback):
                     mujoco.mj_step(c.sim.model, c.sim.data, n_sub)
-        else:  # one task per worker, each stepping its share (a task per copy costs more than its steps)
-            shares = [live[i::workers] for i in range(min(workers, len(live)))]
-            list(pool.map(lambda share: _step_all(share, n_sub), shares))
+        else:
+            _on_pool(pool, step_all, [live[i::workers] for i in range(min(workers, len(live)))])
         for c in live:
-            try:
+            with _ending(c):
                 c.state = c.sim.end_step(c.start_s, n_sub)
                 c.time_s = c.state.time_s
                 c.command = c.policy.act(c.state.time_s, c.state)
                 _record(c, tick)
-            except (FlightEnded, DivergenceError) as error:
-                _end(c, error)
 
 
 def _fly_compiled(
@@ -258,23 +272,32 @@ def _fly_compiled(
 ) -> None:
     """The copies' ticks flown by their compiled loops (GIL-free), each worker a share of
     the live copies for a block of ticks at a time."""
-
-    def fly_share(share: list[_Copy], start: int, end: int) -> None:
-        for c in share:
-            assert c.flight is not None
-            try:
-                c.flight.fly(start, end)
-            except (FlightEnded, DivergenceError) as error:
-                _end(c, error)
-            c.time_s = c.flight.time_s
-
     for start in range(1, ticks + 1, COMPILED_BLOCK_TICKS):
         live = [c for c in copies if c.live]
         if not live:
             return
         end = min(start + COMPILED_BLOCK_TICKS, ticks + 1)
-        shares = [live[i::workers] for i in range(min(workers, len(live)))]
-        list(pool.map(fly_share, shares, [start] * len(shares), [end] * len(shares)))
+
+        def fly_share(share: list[_Copy], start: int = start, end: int = end) -> None:
+            for c in share:
+                assert c.flight is not None
+                with _ending(c):
+                    c.flight.fly(start, end)
+                c.time_s = c.flight.time_s
+
+        _on_pool(pool, fly_share, [live[i::workers] for i in range(min(workers, len(live)))])
+
+
+@contextlib.contextmanager
+def _ending(copy: _Copy) -> Iterator[None]:
+    """A copy's crash, divergence or error ends that copy alone, its status saying which."""
+    try:
+        yield
+    except (FlightEnded, DivergenceError) as error:
+        _end(copy, error)
+    except Exception as error:  # a fault of this copy's flight (a bug): its row says so
+        copy.live = False
+        copy.status, copy.message = "error", f"{type(error).__name__}: {error}"
 
 
 def _summary(copy: _Copy) -> dict[str, Any]:

@@ -61,7 +61,7 @@ from tailsitter.state import Command
 # code and constants from these files too: their digest, pinned here, makes an edit there an
 # edit here (tests/test_compiled_flight.py says when it is out of date), so no stale kernel loads.
 KERNEL_SOURCES = ("control/native_hover.py", "plant/native.py", "recording/log.py")
-KERNEL_SOURCES_SHA256 = "26b229942561ffb89a6f123f03a747caeea6e95e3fbbd799359f8915dab9bea7"
+KERNEL_SOURCES_SHA256 = "4a10cadc446639b82e3e58ade5b996a52aab0562bf4a99bab945471d2f9b264b"
 LOAD_COLUMNS = ("elevon_left_fz_n", "elevon_right_fz_n", "rudder_fy_n")  # HoverAeroCallback.loads
 # The policies the loop flies (idx[I_POLICY]) and their log layouts.
 HOVER, ATTITUDE_HOLD = 0, 1
@@ -85,8 +85,8 @@ N_IDX = I_TELEMETRY + 1
 # The per-vehicle numbers ``f``.
 F_MAX_THRUST, F_MAX_SPEED, F_ELEVON_LIMIT, F_RUDDER_LIMIT, F_THRUST_GAIN = range(5)
 F_ELEVON_FORCE, F_RUDDER_FORCE, F_VS2_PER_THRUST, F_MAX_SPEED_M_S, F_MAX_RATE, F_MAX_DISTANCE = range(5, 11)
-F_MAX_TOUCHDOWN = 11
-N_F = 12
+F_MAX_TOUCHDOWN, F_LOG_MAX_SPEED = 11, 12  # the log's own maximum speed (the designed vehicle's)
+N_F = 13
 _INT_PROBES = (0x3A5F1C2B, 0x1B2C3D4E)  # values no int field of a fresh mjData holds
 _TIME_PROBES = (12345.678901, 8765.4321012)
 
@@ -104,23 +104,21 @@ class DataOffsets:
     contact_geom2: int
 
 
-def _scalar_offset(address: int, write: Any, dtype: Any, probes: tuple[Any, Any]) -> int:
-    """Where a scalar of ``dtype`` lives in the struct at ``address``: the one slot that
-    reads each probe value after ``write(value)``."""
+def _scalar_offset(address: int, end: int, write: Any, dtype: Any, probes: tuple[Any, Any]) -> int:
+    """Where a scalar of ``dtype`` lives in the struct at ``address``, before byte ``end``
+    (a slot known to be inside it): the one slot that reads each probe value after
+    ``write(value)``."""
     size = np.dtype(dtype).itemsize
-    chunk, limit, start = 256, 1 << 22, 0  # 256 bytes: never far past the struct
-    while start < limit:
-        write(probes[0])
-        words = np.frombuffer(ctypes.string_at(address + start, chunk), dtype=dtype)
-        slots = [start + size * int(k) for k in np.flatnonzero(words == probes[0])]
-        write(probes[1])
-        slots = [s for s in slots if _read(address + s, dtype) == probes[1]]
-        if len(slots) > 1:
-            raise RuntimeError("a scalar of mjData found twice: use backend = 'python'")
-        if slots:
-            return int(slots[0])
-        start += chunk
-    raise RuntimeError("cannot find a scalar of mjData: use backend = 'python'")
+    count = end // size
+    write(probes[0])
+    first = np.flatnonzero(np.frombuffer(ctypes.string_at(address, count * size), dtype=dtype) == probes[0])
+    write(probes[1])
+    slots = [size * int(k) for k in first if _read(address + size * int(k), dtype) == probes[1]]
+    if len(slots) != 1:
+        raise RuntimeError(
+            f"cannot find a scalar of mjData ({len(slots)} candidates): use backend = 'python'"
+        )
+    return int(slots[0])
 
 
 def _probe_data() -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -163,9 +161,10 @@ def data_offsets(version: str) -> DataOffsets:
 
     return dataclasses.replace(
         out,
-        time=_scalar_offset(d._address, set_time, np.float64, _TIME_PROBES),
-        ncon=_scalar_offset(d._address, set_ncon, np.int32, _INT_PROBES),
-        badqacc=_scalar_offset(d._address, set_warning, np.int32, _INT_PROBES),
+        # All three come before the array pointers in mjData (mjdata.h), the contact slot among them.
+        time=_scalar_offset(d._address, out.contact, set_time, np.float64, _TIME_PROBES),
+        ncon=_scalar_offset(d._address, out.contact, set_ncon, np.int32, _INT_PROBES),
+        badqacc=_scalar_offset(d._address, out.contact, set_warning, np.int32, _INT_PROBES),
     )
 
 
@@ -249,7 +248,8 @@ def fly_ticks(
         io[IO_START_S] = _doubles(d + o[O_TIME])[0]
         for _ in range(n):
             _call_c(step, m, d)
-        # Simulator._check
+        # Simulator._check (numpy sums pairwise: only whether the total overflows could differ,
+        # and MuJoCo resets itself long before, at 1e10)
         total = 0.0
         for i in range(qpos.shape[0]):
             total += qpos[i]
@@ -282,7 +282,7 @@ def fly_ticks(
             r[11], r[12], r[13] = rates[0], rates[1], rates[2]
             r[14], r[15], r[16] = q_left, q_right, q_rudder
             r[17], r[18] = 0.5 * (q_right - q_left), 0.5 * (q_right + q_left)
-            r[19], r[20], r[21] = thrust, speed, speed / f[F_MAX_SPEED]
+            r[19], r[20], r[21] = thrust, speed, speed / f[F_LOG_MAX_SPEED]
             for j in range(_N_COMMAND + n_telemetry):
                 r[_N_STATE + j] = out[j]
             # HoverAeroCallback.loads: surface_forces at the actuator's thrust
@@ -347,6 +347,11 @@ def kernel_sources_digest() -> str:
 
 
 @functools.cache
+def _sources_pinned() -> bool:
+    return kernel_sources_digest() == KERNEL_SOURCES_SHA256
+
+
+@functools.cache
 def compiled() -> None:
     """Compile :func:`fly_ticks` (or load it from numba's cache) now, not on a flight's clock."""
     fly_ticks.compile(SIGNATURE)
@@ -406,6 +411,7 @@ class CompiledFlight:
             MAX_DISTANCE_M,
         )
         f[F_MAX_TOUCHDOWN] = MAX_TOUCHDOWN_SPEED_M_S
+        f[F_LOG_MAX_SPEED] = log.max_propeller_speed_rad_s
         self._idx, self._f = idx, f
         self._io = np.zeros(N_IO)
         d = sim.data
@@ -417,11 +423,13 @@ class CompiledFlight:
     ) -> CompiledFlight | None:
         """The compiled loop for this flight, or None where it is not the flight's twin: any
         other aerodynamics, backend or policy, another log layout, or a MuJoCo build whose
-        structs or library it cannot find."""
+        structs or library it cannot find, or sources that are not the pinned ones."""
         if sim.aero != "hover" or sim.backend != "native" or type(policy) not in POLICIES:
             return None
         if log.names != STATE_COLUMNS + COMMAND_COLUMNS + POLICIES[type(policy)][1] + LOAD_COLUMNS:
             return None
+        if not _sources_pinned():
+            return None  # a kernel cached from other sources could load: fly the Python loop
         try:
             if mj_step_function() is None:
                 return None
@@ -444,14 +452,16 @@ class CompiledFlight:
         io[IO_TIME] = self.sim.time_s
         sim, policy = self.sim, self.policy
         qpos, qvel, act, ctrl = self._arrays
-        end = fly_ticks(
-            self._step, sim.model._address, sim.data._address, self._offsets, qpos, qvel, act, ctrl,
-            self._idx, self._f,
-            policy._waypoints, policy._params, policy._state, policy._out, log.buffer, io, tick0, tick1,
-        )  # fmt: skip
-        log.rows = int(io[IO_ROW])
-        monitor.airborne, monitor.last_sink_rate = bool(io[IO_AIRBORNE]), float(io[IO_SINK])
-        policy._fresh = False
+        try:  # a Ctrl-C is raised as the call returns: what it flew is counted all the same
+            end = fly_ticks(
+                self._step, sim.model._address, sim.data._address, self._offsets, qpos, qvel, act, ctrl,
+                self._idx, self._f,
+                policy._waypoints, policy._params, policy._state, policy._out, log.buffer, io, tick0, tick1,
+            )  # fmt: skip
+        finally:
+            log.rows = int(io[IO_ROW])
+            monitor.airborne, monitor.last_sink_rate = bool(io[IO_AIRBORNE]), float(io[IO_SINK])
+            policy._fresh = False
         if end == FLOWN:
             return
         if end == BAD_COMMAND:

@@ -3,13 +3,19 @@ whatever happens to the others."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
+from tailsitter import batch
 from tailsitter.batch import copy_scenarios, run_batch
+from tailsitter.control import native_hover
+from tailsitter.control.native_hover import CompiledHover
 from tailsitter.errors import InputError
 from tailsitter.runner import run
-from tailsitter.scenario import load_scenario
+from tailsitter.scenario import Scenario, load_scenario
+from tailsitter.state import Command
 
 
 def _same(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> bool:
@@ -94,3 +100,30 @@ def test_bad_overrides_name_the_copy_and_the_key() -> None:
         copy_scenarios(scenario, 1, overrides=[{"simulation.duration_s": -1.0}])
     with pytest.raises(ValueError, match="2 seeds for 3 copies"):
         copy_scenarios(scenario, 3, seeds=[1, 2])
+
+
+@pytest.mark.parametrize("backend", ["native", "python"])
+def test_a_bad_command_ends_its_copy_alone(monkeypatch: pytest.MonkeyPatch, backend: str) -> None:
+    """Copy 1's controller turns out NaN commands from its first tick (compiled loop, or the
+    Python lockstep loop): it alone is diverged, with the Simulator's own words; the others are
+    their single runs."""
+    sets = ["simulation.duration_s=2", f"simulation.backend={backend}"]
+    started = batch._start
+
+    def spoiled(scenario: Scenario) -> batch._Copy:
+        copy = started(scenario)
+        if scenario.simulation.seed == 1:
+            if isinstance(copy.policy, CompiledHover):
+                copy.policy._params[native_hover.K3] = math.nan  # what the compiled loop reads
+            nan = Command(math.nan, math.nan, math.nan, math.nan)
+            copy.command = nan
+            copy.policy.act = lambda time_s, state: nan  # type: ignore[method-assign]
+        return copy
+
+    monkeypatch.setattr(batch, "_start", spoiled)
+    result = run_batch(load_scenario("fig4_hover", sets), 3, seeds=[0, 1, 2], keep_columns=True)
+    assert result.columns is not None
+    assert [s["status"] for s in result.summaries] == ["ok", "diverged", "ok"]
+    assert result.summaries[1]["message"].startswith("non-finite command")
+    single = run(load_scenario("fig4_hover", sets), None)
+    assert _same(result.columns[0], single.columns)

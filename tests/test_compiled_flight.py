@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from tailsitter import compiled_flight
 from tailsitter.batch import run_batch
 from tailsitter.compiled_flight import KERNEL_SOURCES_SHA256, CompiledFlight, kernel_sources_digest
 from tailsitter.control import native_hover
@@ -21,34 +22,44 @@ if not native_hover.blas_agrees():
     pytest.skip("numpy sums dot products unlike the compiled hover here", allow_module_level=True)
 
 
-def _flown(sets: list[str], compiled: bool, spoil: str | None = None) -> tuple[FlightLog, str]:
-    """fig4_hover (with ``sets``) flown by the compiled loop (``safety=``) or by the Python
-    loop (the same SafetyMonitor as a plain per-tick ``monitor``, which never compiles);
-    the log and how it ended ("ok" or the error's type and message)."""
-    scenario = load_scenario("fig4_hover", sets)
-    sim, policy = build_flight(scenario, scenario.vehicle_params())
-    assert isinstance(policy, CompiledHover)
+def _flown(
+    sets: list[str], compiled: bool, spoil: str | None = None, name: str = "fig4_hover"
+) -> tuple[FlightLog, str]:
+    """A scenario (``name`` with ``sets``) set up as the runner sets it up, flown by the
+    compiled loop (``safety=``) or by the Python loop (the same SafetyMonitor as a plain
+    per-tick ``monitor``, which never compiles); the log and how it ended ("ok" or the
+    error's type and message)."""
+    scenario = load_scenario(name, sets)
+    params = scenario.vehicle_params()
+    sim, policy = build_flight(scenario, params)
     if spoil == "gravity":  # a huge acceleration: MuJoCo's bad-qacc reset on the first step
         sim.model.opt.gravity[2] = -1e12
     elif spoil == "gain":  # a NaN position gain: a non-finite command
+        assert isinstance(policy, CompiledHover)
         policy._params[native_hover.K3] = math.nan
+    every = scenario.record_every
     ticks = round(scenario.simulation.duration_s * policy.rate_hz)
-    log = FlightLog(ticks + 1, sim.params.propeller.max_speed_rad_s, log_names(sim, policy))
+    log = FlightLog(ticks // every + 1, params.propeller.max_speed_rad_s, log_names(sim, policy))
     safety = SafetyMonitor(sim)
     if compiled:
-        assert CompiledFlight.attach(sim, policy, log, safety, 1) is not None
+        assert CompiledFlight.attach(sim, policy, log, safety, every) is not None
     try:
         if compiled:
-            fly(sim, policy, scenario.simulation.duration_s, log=log, safety=safety)
+            fly(sim, policy, scenario.simulation.duration_s, log=log, record_every=every, safety=safety)
         else:
-            fly(sim, policy, scenario.simulation.duration_s, log=log, monitor=safety)
+            fly(sim, policy, scenario.simulation.duration_s, log=log, record_every=every, monitor=safety)
     except (FlightEnded, DivergenceError) as error:
         return log, f"{type(error).__name__}: {error}"
     return log, "ok"
 
 
 def _same(a: FlightLog, b: FlightLog) -> bool:
-    return a.rows == b.rows and np.array_equal(a.table(), b.table(), equal_nan=True)
+    """The same rows bit for bit (signed zeros apart; any NaN equals any NaN)."""
+    x, y = a.table(), b.table()
+    if x.shape != y.shape:
+        return False
+    nan = np.isnan(x) & np.isnan(y)
+    return bool(np.array_equal(np.where(nan, 0.0, x).view(np.uint64), np.where(nan, 0.0, y).view(np.uint64)))
 
 
 def test_fig4_hover_compiled_is_the_python_loop_bit_for_bit() -> None:
@@ -57,6 +68,26 @@ def test_fig4_hover_compiled_is_the_python_loop_bit_for_bit() -> None:
     compiled, how_c = _flown([], compiled=True)
     assert how_p == how_c == "ok"
     assert python.rows == 4501
+    assert _same(python, compiled)
+
+
+@pytest.mark.parametrize(
+    ("name", "sets"),
+    [
+        # Model error on the propeller: the throttle column divides by the designed maximum.
+        ("fig4_hover", ["simulation.duration_s=5", "model_error.overrides.propeller.max_speed_rpm=9000"]),
+        ("fig4_hover", ["simulation.duration_s=5", "record.rate_hz=20"]),  # a row every 5 ticks
+        ("fig4_hover", ["simulation.duration_s=5", "simulation.timestep_s=0.0005", "controller.rate_hz=50"]),
+        ("fig4_hover", ["simulation.duration_s=5", "controller.schedule_on_thrust=true"]),
+        ("attitude_recovery", []),
+        ("attitude_recovery", ["record.rate_hz=25", "initial.throttle=0.9"]),
+    ],
+)
+def test_variations_are_the_python_loop_bit_for_bit(name: str, sets: list[str]) -> None:
+    python, how_p = _flown(sets, compiled=False, name=name)
+    compiled, how_c = _flown(sets, compiled=True, name=name)
+    assert how_p == how_c
+    assert python.rows > 1
     assert _same(python, compiled)
 
 
@@ -144,3 +175,26 @@ def test_a_full_log_is_refused_before_flying() -> None:
     with pytest.raises(IndexError, match="flight log is full"):
         flight.fly(1, 52)  # ticks 1-51: 51 rows for a log of 50
     assert sim.time_s == 0.0
+
+
+def test_an_interrupt_keeps_every_row_flown(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Ctrl-C reaches Python as the compiled call returns: the rows that call wrote are counted
+    all the same (the third block's end is the log's last row and the simulator's time)."""
+    real = compiled_flight.fly_ticks
+    calls = []
+
+    def interrupted(*args: object) -> int:
+        end = real(*args)
+        calls.append(end)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return int(end)
+
+    monkeypatch.setattr(compiled_flight, "fly_ticks", interrupted)
+    scenario = load_scenario("fig4_hover", ["simulation.duration_s=10"])
+    sim, policy = build_flight(scenario, scenario.vehicle_params())
+    log = FlightLog(1001, sim.params.propeller.max_speed_rad_s, log_names(sim, policy))
+    with pytest.raises(KeyboardInterrupt):
+        fly(sim, policy, 10.0, log=log, safety=SafetyMonitor(sim))
+    assert log.rows == 1 + 3 * 50  # tick 0, then three blocks of 1000 / 20 ticks
+    assert log.column("time_s")[-1] == sim.time_s

@@ -293,4 +293,4 @@ def test_attitude_recovery_is_the_python_backends_run() -> None:
         assert isinstance(build_policy(native, native.vehicle_params()), CompiledAttitudeHold)
         a, b = run(native, None).columns, run(python, None).columns
         assert a.keys() == b.keys()
-        assert all(np.array_equal(a[k], b[k], equal_nan=True) for k in a), seed
+        assert all(_same_bits(a[k], b[k]) for k in a), seed

@@ -91,6 +91,12 @@ class FlightLog:
         self.rows += 1
 
     @property
+    def max_propeller_speed_rad_s(self) -> float:
+        """What the ``throttle`` column divides the propeller speed by (the designed vehicle's
+        maximum, which model error may make differ from the flown one's)."""
+        return self._max_speed
+
+    @property
     def buffer(self) -> NDArray[np.float64]:
         """The whole preallocated table (rows past :attr:`rows` unwritten), for a writer that
         fills rows itself (:mod:`tailsitter.compiled_flight`) and then sets :attr:`rows`."""
