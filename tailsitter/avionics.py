@@ -33,11 +33,10 @@ from typing import Literal
 
 import numpy as np
 
-from tailsitter import quaternion as quat
 from tailsitter.control.policy import Policy
 from tailsitter.estimation import InsEkf
 from tailsitter.plant.simulator import DivergenceError
-from tailsitter.sensors import SensorSuite, SensorSuiteSpec, TruthSample
+from tailsitter.sensors import SensorSuite, SensorSuiteSpec, TruthSample, truth_sample
 from tailsitter.state import Command, VehicleState
 
 StateSource = Literal["truth", "estimate"]
@@ -86,23 +85,9 @@ class Avionics:
         self._telemetry = {}
 
     def truth(self, state: VehicleState) -> TruthSample:
-        """What the sensors sample at this tick (the specific force as the module says)."""
-        previous = self._previous
-        if previous is None or state.time_s <= previous.time_s:
-            acceleration = np.zeros(3)
-        else:
-            acceleration = (state.velocity_ned_m_s - previous.velocity_ned_m_s) / (
-                state.time_s - previous.time_s
-            )
-        specific = quat.attitude_matrix(state.attitude) @ (acceleration - self._gravity)
-        return TruthSample(
-            time_s=state.time_s,
-            position_ned_m=state.position_ned_m,
-            velocity_ned_m_s=state.velocity_ned_m_s,
-            attitude=state.attitude,
-            body_rates_rad_s=state.body_rates_rad_s,
-            specific_force_body_m_s2=specific,
-        )
+        """What the sensors sample at this tick (the specific force as the module says,
+        :func:`tailsitter.sensors.truth_sample`)."""
+        return truth_sample(state, self._previous, self._gravity)
 
     def act(self, time_s: float, state: VehicleState) -> Command:
         truth = self.truth(state)

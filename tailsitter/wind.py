@@ -295,7 +295,8 @@ class WindSampler:
     Stateful only through the turbulence, which advances on its own fixed step (to the last
     whole step at or before the time asked; times must not go back), so the air does not
     depend on how often it is asked. Seeded by :func:`tailsitter.seeding.stream`
-    (``"wind.dryden"``), so no other random part of a run changes it.
+    (``"wind.dryden"``), so no other random part of a run changes it; :meth:`reset` with a
+    seed starts the turbulence of another realisation (a new episode of the same field).
     """
 
     def __init__(
@@ -306,7 +307,14 @@ class WindSampler:
         self._steady = np.array(steady_ned_m_s, dtype=float)
         self.reset()
 
-    def reset(self) -> None:
+    def reset(self, seed: int | None = None) -> None:
+        """Back to t = 0: the turbulence restarts from its seed's stream. ``seed`` replaces the
+        seed for this and every later reset (None: keep the one it has, so a run that never
+        passes one replays the turbulence of the seed it was built with, bit for bit)."""
+        if seed is not None:
+            if seed < 0:
+                raise ValueError(f"the wind seed must be >= 0, got {seed}")
+            self._seed = seed
         f = self.field
         self._steps = 0
         self._turbulence: DrydenTurbulence | None = None

@@ -22,6 +22,8 @@ from tailsitter import envs
 from tailsitter import quaternion as quat
 from tailsitter.control.hover import tilt_of
 from tailsitter.envs.actions import AttitudeActions, SurfaceActions
+from tailsitter.envs.sensing import SENSOR_OBSERVATIONS
+from tailsitter.envs.suite import _toml
 from tailsitter.errors import InputError
 from tailsitter.plant.simulator import DivergenceError
 from tailsitter.runner import build_flight, fly
@@ -250,6 +252,15 @@ def _returns(env: envs.PogoEnvironment, act: Any) -> tuple[float, int, Any]:
 # in about 1 s: 0.8. Transition: 49 s of path; the corridor's dashes leave the path by up to
 # ~10 m for some seconds (the forward dash ahead of it, the zoom above it): 0.75.
 CONTROLLER_FLOORS = [("hover", 0.8), ("attitude_recovery", 0.8), ("transition", 0.75)]
+# The distance to the target at the time limit, m. Hover: the position loop with its
+# integral holds the waypoint to ~2 cm after 10 s (0.8 rad/s, 7 s past the ~3 s it takes to
+# close 3.5 m): 0.05. Transition: the trajectory policy ends 0.52 m off its own path from
+# every start (the same to 1e-6 m whatever the offset: its nose-up integral, poles at
+# -0.25 +- 0.17j 1/s, is still taking up the transition back's lag in the final 5 s hover):
+# 0.6, which holds only if the task's path is the policy's, anchored at the start (anchored
+# at the nominal origin instead, this seed's 0.64 m offset made it 1.07 m). Recovery: the
+# attitude loop holds no position (it drifts 9-24 m in 5 s): no bound.
+END_ERROR_M = MappingProxyType({"hover": 0.05, "transition": 0.6, "attitude_recovery": math.inf})
 
 
 @pytest.mark.parametrize(("task", "floor"), CONTROLLER_FLOORS)
@@ -260,6 +271,7 @@ def test_the_built_in_controller_completes_its_task_and_a_zero_action_fails(task
     assert (steps, env.task.end, last.discount) == (ticks, "time limit", 1.0)
     assert total >= floor * ticks
     assert last.reward == pytest.approx(1.0, abs=0.02)  # ends on the target, upright
+    assert env.task.errors(env.physics.state()).distance_m < END_ERROR_M[task]
     # The zero action is half throttle: 0.25 of the maximum thrust against a weight of 0.56 of
     # it (hover at 0.75 throttle), so it sinks, and crashes (hover, transition) or tumbles
     # out of the arena (recovery) within ~3.5 s, earning at most a few hundred ticks' worth.
@@ -460,3 +472,218 @@ def test_the_readme_example_runs_as_written(capsys: pytest.CaptureFixture[str]) 
     assert random.endswith("(crashed)")  # full-throw surfaces at random tumble it to the ground
     assert controller.endswith("over 10.00 s (time limit)")
     assert int(controller.split()[2]) > 800  # of at most 1000, as in the controller test
+
+
+# --- Review findings: each test below fails on the code before its fix. ---------------------
+
+TURBULENT: Mapping[str, Any] = MappingProxyType(
+    {"aero": "full", "wind.speed_6m_m_s": 3.0, "wind.turbulence": "dryden"}
+)
+
+
+def _air_episode(env: envs.PogoEnvironment, actions: Iterator[Array]) -> tuple[Episode, list[list[float]]]:
+    """:func:`_episode`, with the air the aerodynamics blew at every tick (NED, m/s)."""
+    steps, positions = [env.reset()], [env.physics.state().position_ned_m]
+    air = [list(env.physics.simulator.air().values())]
+    for action in actions:
+        steps.append(env.step(action))
+        positions.append(env.physics.state().position_ned_m)
+        air.append(list(env.physics.simulator.air().values()))
+        if steps[-1].last():
+            break
+    return Episode(steps, positions), air
+
+
+def test_each_episode_flies_its_own_turbulence_and_a_reseed_replays_it() -> None:
+    """The turbulence is drawn per episode (a wind seed after the sensor seed), so two
+    episodes of one environment meet different air; ``reseed(s)`` replays the air of
+    ``load(seed=s)``; and the starts are the same with and without wind (the seed is drawn
+    either way)."""
+    env = envs.load("hover", seed=3, time_limit_s=0.2, **TURBULENT)
+    _, first = _air_episode(env, _random_actions(0, 20))
+    _, second = _air_episode(env, _random_actions(0, 20))
+    assert len(first) == len(second) == 21
+    assert first[0] != second[0]  # not the same realisation: the turbulence, 0.3 m/s sigma
+    env.task.reseed(9)
+    _, replayed = _air_episode(env, _random_actions(0, 20))
+    _, fresh = _air_episode(envs.load("hover", seed=9, time_limit_s=0.2, **TURBULENT), _random_actions(0, 20))
+    assert replayed == fresh
+    still = envs.load("hover", seed=3, aero="full")
+    windy = envs.load("hover", seed=3, **TURBULENT)
+    for _ in range(2):
+        still.reset()
+        windy.reset()
+        assert still.task.initial == windy.task.initial
+
+
+def test_a_dirty_environment_reseeded_equals_a_fresh_one() -> None:
+    """Everything an episode leaves behind (the rate set-point, the sensors, the turbulence,
+    the last action, an end) is cleared by a reset: after a finished and a half-flown episode,
+    ``reseed(s)`` gives ``load(seed=s)``'s episodes bit for bit."""
+    options: dict[str, Any] = {"action": "rates", "sensors": True, "time_limit_s": 0.3, **TURBULENT}
+    dirty = envs.load("hover", seed=1, **options)
+    _episode(dirty, _random_actions(5, 100))  # to its end
+    dirty.reset()
+    for action in _random_actions(6, 7):  # and left half way
+        dirty.step(action)
+    dirty.task.reseed(2)
+    fresh = envs.load("hover", seed=2, **options)
+    for episode in range(2):
+        a, air_a = _air_episode(dirty, _random_actions(episode, 40))
+        b, air_b = _air_episode(fresh, _random_actions(episode, 40))
+        _assert_same(a, b)
+        assert air_a == air_b
+
+
+def test_last_action_is_zero_again_after_a_reset() -> None:
+    env = envs.load("hover", seed=0)
+    env.reset()
+    for _ in range(3):
+        env.step(np.array([0.5, -0.5, 0.25, 1.0]))
+    np.testing.assert_array_equal(env.reset().observation["last_action"], np.zeros(4))
+
+
+def test_the_position_error_is_target_less_vehicle_in_the_papers_body_axes() -> None:
+    """Upright at heading 0 (eta_v: nose up, belly north) the body axes are x up, z north and
+    y = z cross x = east. A waypoint 2 m up and 1 m north of the start is an error of
+    (+2, 0, +1) in them, by hand; the velocity error of a vehicle at rest under a still
+    waypoint is zero."""
+    still: dict[str, Any] = {
+        "max_offset_m": 0.0,
+        "max_speed_m_s": 0.0,
+        "max_tilt_deg": 0.0,
+        "max_heading_deg": 0.0,
+        "reference.waypoints": [{"time_s": 0.0, "north_m": 1.0, "east_m": 0.0, "altitude_m": 12.0}],
+    }
+    obs = envs.load("hover", **still).reset().observation
+    np.testing.assert_allclose(obs["position_error_body_m"], [2.0, 0.0, 1.0], rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(obs["velocity_error_body_m_s"], np.zeros(3), atol=1e-12)
+    np.testing.assert_allclose(obs["attitude"], quat.vertical(0.0), atol=1e-15)
+
+
+def test_the_initial_table_is_honoured_or_refused() -> None:
+    """The start is the scenario's (``initial``: position, velocity, rates, heading, throttle)
+    plus the offsets: with none, the runner's start exactly; the keys a task cannot honour are
+    refused in one line naming them."""
+    none: dict[str, Any] = {
+        "max_offset_m": 0.0,
+        "max_speed_m_s": 0.0,
+        "max_tilt_deg": 0.0,
+        "max_heading_deg": 0.0,
+    }
+    given: dict[str, Any] = {
+        "initial.north_m": 2.0,
+        "initial.velocity_ned_m_s": [1.0, 0.0, -0.5],
+        "initial.body_rates_rad_s": [0.5, -0.2, 0.1],
+        "initial.heading_deg": 90.0,
+        "initial.throttle": 0.8,
+        "initial.tilt_deg": 20.0,
+        "initial.tilt_toward_deg": 0.0,
+    }
+    env = envs.load("hover", **none, **given)
+    env.reset()
+    state = env.physics.state()
+    assert env.task.initial == env.scenario.initial_state(env.task.plant)  # the runner's start
+    np.testing.assert_array_equal(state.position_ned_m, [2.0, 0.0, -10.0])
+    np.testing.assert_array_equal(state.velocity_ned_m_s, [1.0, 0.0, -0.5])
+    np.testing.assert_array_equal(state.body_rates_rad_s, [0.5, -0.2, 0.1])
+    # The propeller settled at 0.8 of its top speed; the nose 20 deg off the vertical.
+    assert env.reset().observation["throttle"][0] == pytest.approx(0.8, rel=1e-12)
+    assert tilt_of(state.attitude) == pytest.approx(math.radians(20.0), abs=1e-12)
+    # With the offsets, each drawn about the scenario's value (heading: belly 90 deg, east).
+    env = envs.load("hover", seed=4, **{k: v for k, v in given.items() if "tilt" not in k})
+    for _ in range(10):
+        env.reset()
+        s, o = env.physics.state(), env.task.offsets
+        assert np.all(np.abs(s.velocity_ned_m_s - [1.0, 0.0, -0.5]) <= o.max_speed_m_s)
+        np.testing.assert_array_equal(s.body_rates_rad_s, [0.5, -0.2, 0.1])
+        belly = quat.body_to_ned(s.attitude)[:, 2]
+        heading = math.atan2(belly[1], belly[0])  # tilted at most 10 deg: the belly is near level
+        assert abs(heading - math.pi / 2) <= math.radians(o.max_heading_deg + o.max_tilt_deg)
+    refused: list[tuple[str, dict[str, Any], str]] = [
+        ("hover", {"initial.on_ground": True}, r"initial\.on_ground: the hover task starts aloft"),
+        ("hover", {"initial.tilt_deg": 20.0}, r"initial\.tilt_deg: .*max_tilt_deg=0"),
+        (
+            "transition",
+            {"initial.random_tilt_max_deg": 30.0},
+            r"initial\.random_tilt_max_deg: .*max_tilt_deg",
+        ),
+        ("hover", {"initial.random_heading_max_deg": 30.0}, r"initial\.random_heading_max_deg"),
+    ]
+    for task, keys, message in refused:
+        with pytest.raises(InputError, match=message):
+            envs.load(task, **keys)
+
+
+def test_the_transition_path_starts_where_the_episode_does() -> None:
+    """The task anchors its path at the episode's start, as the built-in trajectory policy
+    anchors its own: at t = 0 the position error is zero whatever the offset (up to 0.5 m
+    per axis), and the path's origin is the start."""
+    env = envs.load("transition", seed=4)
+    for _ in range(3):
+        obs = env.reset().observation
+        assert env.task.initial is not None
+        assert isinstance(env.task, envs.Transition)
+        np.testing.assert_array_equal(env.task.origin, np.array(env.task.initial.position_ned_m))
+        np.testing.assert_array_equal(obs["position_error_body_m"], np.zeros(3))
+        assert obs["path_progress"][0] == 0.0
+    # Past the path's end (its duration rounded up to whole seconds) the progress stays 1.
+    late = dataclasses.replace(env.physics.state(), time_s=env.task.path.duration_s + 0.7)
+    progress = env.task.task_observations(late, env.task.errors(late))["path_progress"]
+    assert progress[0] == 1.0
+
+
+def test_bad_input_is_refused_by_the_loader_whatever_the_mode() -> None:
+    """A controller rate the sensors cannot serve is a load error naming the scenario key, not
+    a reset error; the rate and lean scales are checked with the surfaces as well."""
+    slower: dict[str, Any] = {"controller.rate_hz": 50.0}
+    with pytest.raises(
+        InputError, match=r"controller\.rate_hz: sensors=True: the vehicle's sensors\.imu\.rate_hz"
+    ):
+        envs.load("hover", sensors=True, **slower)
+    envs.load("hover", **slower).reset()  # without the sensors, 50 Hz is fine
+    for option, value, message in (
+        ("max_rate_rad_s", -1.0, "max_rate_rad_s must be finite and positive"),
+        ("max_rate_rad_s", math.inf, "max_rate_rad_s must be finite and positive"),
+        ("max_lean_deg", 1000.0, r"max_lean_deg must lie in \(0, 180\]"),
+        ("max_lean_deg", 0.0, r"max_lean_deg must lie in \(0, 180\]"),
+    ):
+        scale: dict[str, Any] = {option: value}
+        with pytest.raises(ValueError, match=message):
+            envs.load("hover", action="surfaces", **scale)
+
+
+def test_numpy_scalars_and_arrays_reach_the_scenario_as_numbers() -> None:
+    """``repr(np.float64(0.4))`` is ``np.float64(0.4)`` and ``np.int64`` is no ``int``: both
+    are written as TOML numbers (and bools before numbers)."""
+    assert _toml(np.float64(0.4)) == "0.4"
+    assert _toml(np.int64(50)) == "50"
+    assert _toml(np.bool_(True)) == "true"
+    assert _toml(True) == "true"
+    assert _toml(np.array([1.0, 2.5])) == "[1.0, 2.5]"
+    assert _toml(math.inf) == "inf"
+    heavier: dict[str, Any] = {
+        "vehicle.overrides.mass.mass_kg": np.float64(0.4),
+        "controller.rate_hz": np.int64(50),
+    }
+    env = envs.load("hover", time_limit_s=np.float64(1.0), **heavier)
+    assert env.physics.simulator.params.mass.mass_kg == 0.4
+    assert env.control_timestep() == pytest.approx(0.02, rel=1e-12)
+
+
+def test_every_sensor_observation_is_a_reading_from_the_first_tick() -> None:
+    """Each sensor samples at tick 0 (its rate divides the control rate), the GNSS too: its
+    first fixes describe the first state until its latency has passed. So no observation is
+    the zeros it starts from: at the reset the GNSS reads the start within its 5 sigma
+    (2.1 m horizontal, 3.6 m vertical), the barometer about the ISA pressure 10 m up
+    (rho g = 12 Pa per m below 101 325 Pa), the accelerometer about 1 g along the nose, the
+    magnetometer the earth's field (~50 uT); none reads an exact zero."""
+    env = envs.load("hover", seed=0, sensors=True, max_offset_m=0.0, max_tilt_deg=0.0)
+    timestep = env.reset()
+    start = env.physics.state().position_ned_m
+    obs = timestep.observation
+    np.testing.assert_array_less(np.abs(obs["gnss_position_ned_m"] - start), [11.0, 11.0, 18.0])
+    assert obs["baro_pressure_pa"][0] == pytest.approx(101_325.0 - 120.0, abs=200.0)  # 12 Pa/m
+    assert obs["imu_accel_m_s2"][0] == pytest.approx(9.81, abs=1.0)
+    assert float(np.linalg.norm(obs["magnetometer_ut"])) > 10.0  # the earth's ~50 uT
+    assert all(np.all(obs[name] != 0.0) for name, _ in SENSOR_OBSERVATIONS)

@@ -79,3 +79,64 @@ def test_reset_with_a_seed_replays_the_starts_of_that_seed() -> None:
         assert isinstance(expected, dict)
         for key in obs:
             np.testing.assert_array_equal(obs[key], expected[key])
+
+
+def test_the_dict_space_keeps_the_observation_order_and_flattens_as_flatten_does() -> None:
+    """Gymnasium's ``Dict`` sorts a plain dict's keys; the space keeps the observation's order,
+    so its ``FlattenObservation`` is the ``flatten=True`` vector, at the reset and after steps."""
+    from gymnasium.wrappers import FlattenObservation
+
+    env = tailsitter_gym.TailsitterEnv("hover", seed=3, sensors=True)
+    obs, _ = env.reset()
+    assert isinstance(obs, dict)
+    assert isinstance(env.observation_space, gymnasium.spaces.Dict)
+    assert list(env.observation_space.spaces) == list(obs) == list(env.dm_env.observation_spec())
+    assert list(obs)[:3] == ["attitude", "body_velocity_m_s", "body_rates_rad_s"]  # not sorted
+    wrapped = FlattenObservation(tailsitter_gym.TailsitterEnv("hover", seed=3, sensors=True))
+    flat = tailsitter_gym.TailsitterEnv("hover", seed=3, sensors=True, flatten=True)
+    a, _ = wrapped.reset()
+    b, _ = flat.reset()
+    np.testing.assert_array_equal(a, b)
+    for action in np.random.default_rng(0).uniform(-1.0, 1.0, (5, 4)):
+        a = wrapped.step(action)[0]
+        b = flat.step(action)[0]
+        np.testing.assert_array_equal(a, b)
+    assert isinstance(b, np.ndarray)
+    assert flat.observation_space.shape == b.shape
+
+
+def test_a_step_after_an_end_or_before_a_reset_is_refused() -> None:
+    """dm_env would start a new episode unasked (reward 0, no end): the adapter refuses."""
+    env = tailsitter_gym.TailsitterEnv("hover", time_limit_s=0.02)
+    with pytest.raises(RuntimeError, match=r"call reset\(\) before step\(\)"):
+        env.step(np.zeros(4))
+    env.reset()
+    env.step(np.zeros(4))
+    truncated = env.step(np.zeros(4))[3]
+    assert truncated
+    with pytest.raises(RuntimeError, match=r"^episode ended: call reset\(\) before step\(\)$"):
+        env.step(np.zeros(4))
+    env.reset()
+    assert env.step(np.zeros(4))[4]["time_s"] == pytest.approx(0.01)
+
+
+def test_a_crash_on_the_last_tick_terminates_and_does_not_truncate() -> None:
+    """The time limit set to the tick the half-throttle crash happens on: that tick is a
+    crash (terminated), not the time limit (truncated)."""
+    env = tailsitter_gym.TailsitterEnv("hover", seed=0)
+    env.reset()
+    steps, terminated = 0, False
+    while not terminated:
+        _, _, terminated, _, _ = env.step(np.zeros(4))
+        steps += 1
+    env = tailsitter_gym.TailsitterEnv("hover", seed=0, time_limit_s=steps / 100.0)
+    env.reset()
+    for _ in range(steps):
+        _, _, terminated, truncated, info = env.step(np.zeros(4))
+    assert (terminated, truncated, info["end"]) == (True, False, "crashed")
+    assert env.dm_env.task.episode_ticks == steps
+
+
+def test_flat_observation_is_flattens_to_say() -> None:
+    with pytest.raises(TypeError, match="pass flatten="):
+        tailsitter_gym.TailsitterEnv("hover", flat_observation=True)

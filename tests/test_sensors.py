@@ -36,7 +36,9 @@ from tailsitter.sensors import (
     SensorSuiteSpec,
     TruthSample,
     pressure_altitude_m,
+    truth_sample,
 )
+from tailsitter.state import VehicleState
 
 G = 9.80665
 DEG = math.pi / 180.0
@@ -104,6 +106,38 @@ def _imu_record(imu: Imu, truth: TruthSample, n: int) -> tuple[NDArray[np.float6
         gyro[k] = reading.gyro_rad_s
         accel[k] = reading.accel_m_s2
     return gyro, accel
+
+
+def _state(time_s: float, velocity: tuple[float, float, float]) -> VehicleState:
+    return VehicleState(
+        time_s=time_s,
+        position_ned_m=np.array([1.0, 2.0, -3.0]),
+        velocity_ned_m_s=np.array(velocity),
+        attitude=NOSE_UP,
+        body_rates_rad_s=np.array([0.1, 0.2, 0.3]),
+        elevon_left_rad=0.0,
+        elevon_right_rad=0.0,
+        rudder_rad=0.0,
+        thrust_n=0.0,
+        propeller_speed_rad_s=0.0,
+    )
+
+
+def test_the_truth_sample_takes_the_mean_acceleration_over_the_tick_less_gravity() -> None:
+    """Nose up, belly north (body x up, z north, y east): at the first tick (or no time since
+    the last) 1 g along the nose; gaining 0.1 m/s north and 0.05 m/s down in 0.01 s is an
+    acceleration of (10, 0, 5) m/s^2 NED, read as (g - 5, 0, 10) in the body, by hand. The
+    motion itself is passed through unchanged."""
+    later = _state(0.02, (0.1, 0.0, 0.05))
+    first = truth_sample(later, None, np.array([0.0, 0.0, G]))
+    np.testing.assert_allclose(first.specific_force_body_m_s2, AT_REST_SPECIFIC_FORCE, atol=1e-12)
+    same_time = truth_sample(later, later, np.array([0.0, 0.0, G]))
+    np.testing.assert_allclose(same_time.specific_force_body_m_s2, AT_REST_SPECIFIC_FORCE, atol=1e-12)
+    truth = truth_sample(later, _state(0.01, (0.0, 0.0, 0.0)), np.array([0.0, 0.0, G]))
+    np.testing.assert_allclose(truth.specific_force_body_m_s2, [G - 5.0, 0.0, 10.0], atol=1e-9)
+    assert truth.time_s == 0.02
+    for name in ("position_ned_m", "velocity_ned_m_s", "attitude", "body_rates_rad_s"):
+        np.testing.assert_array_equal(getattr(truth, name), getattr(later, name))
 
 
 # ---- IMU ---------------------------------------------------------------------------------

@@ -323,3 +323,52 @@ def test_measured_wind_knowledge_reports_the_air_itself(pogo: VehicleParams) -> 
     ]
     assert mean.state().wind_ned_m_s.tolist() == [-2.0, 0.0, 0.0]
     assert mean.air() == air  # the same air, told differently
+
+
+def test_reset_with_a_seed_starts_that_seeds_turbulence_and_keeps_it() -> None:
+    """``reset(seed=s)`` (an environment's new episode) is a fresh sampler of seed ``s``, and
+    a later ``reset()`` keeps ``s``; a sampler never given one replays its own seed's air bit
+    for bit (the runner's flights). A negative seed is refused, as the stream refuses it."""
+    field = WindField(speed_6m_m_s=3.0, turbulence="dryden")
+    p = np.array([0.0, 0.0, -10.0])
+    times = (0.0, 0.5, 1.0, 2.0)
+
+    def air(sampler: WindSampler) -> list[list[float]]:
+        return [sampler.at(t, p).tolist() for t in times]
+
+    one, two = air(WindSampler(field, 1)), air(WindSampler(field, 2))
+    assert one != two
+    sampler = WindSampler(field, 1)
+    assert air(sampler) == one
+    sampler.reset()
+    assert air(sampler) == one  # no seed: the same realisation again
+    sampler.reset(seed=2)
+    assert air(sampler) == two
+    sampler.reset()
+    assert air(sampler) == two  # the seed given last stays
+    with pytest.raises(ValueError, match="wind seed must be >= 0"):
+        sampler.reset(seed=-1)
+
+
+def test_the_simulators_reset_reseeds_the_turbulence_only_when_asked(pogo: VehicleParams) -> None:
+    """``Simulator.reset(initial, wind_seed=s)`` flies the air of a simulator built with
+    ``seed=s``, bit for bit; ``reset(initial)`` replays the seed it has."""
+    field = WindField(speed_6m_m_s=3.0, turbulence="dryden")
+    throttle = math.sqrt(pogo.weight_n / pogo.max_thrust_n)
+    initial = InitialState(position_ned_m=(0.0, 0.0, -20.0), on_ground=False, throttle=throttle)
+
+    def flight(sim: Simulator) -> list[dict[str, float]]:
+        out = []
+        for _ in range(30):
+            sim.step(Command(throttle), 10)
+            out.append(sim.air())
+        return out
+
+    sim = Simulator(pogo, aero="full", initial=initial, wind=field, seed=1)
+    first = flight(sim)
+    sim.reset(initial)
+    assert flight(sim) == first
+    sim.reset(initial, wind_seed=2)
+    other = flight(sim)
+    assert other != first
+    assert other == flight(Simulator(pogo, aero="full", initial=initial, wind=field, seed=2))

@@ -9,13 +9,17 @@ Gymnasium's, not ours; registering twice is a no-op):
 
 ``gymnasium.make("tailsitter/Hover-v0", seed=0, flatten=False, **load_options)``: every
 keyword but ``flatten`` and ``render_mode`` goes to :func:`~tailsitter.envs.load` (dotted
-scenario keys too). Observations are a ``Dict`` of float64 ``Box``es (the dm_env
-observation's keys and order), or with ``flatten=True`` one ``Box`` of them concatenated in
-that order. ``reset(seed=s)`` draws the next episodes from ``s``'s stream (as
-``load(..., seed=s)`` would); ``reset()`` draws the next one. ``terminated`` is an end with
-discount 0 (crash, divergence, out of the arena), ``truncated`` the time limit;
-``info["end"]`` says which (``"crashed"``, ``"diverged"``, ``"left the arena"``, ``"time
-limit"``), and ``info["time_s"]`` is the simulated time. No rendering.
+scenario keys too; ``flat_observation`` is ``flatten``'s). Observations are a ``Dict`` of
+float64 ``Box``es in the dm_env observation's order (not sorted, so Gymnasium's
+``FlattenObservation`` gives the ``flatten=True`` vector), or with ``flatten=True`` one
+``Box``, the environment's own flat observation (:func:`~tailsitter.envs.load`'s
+``flat_observation``: the same arrays concatenated in that order). ``reset(seed=s)`` draws
+the next episodes from ``s``'s stream (as ``load(..., seed=s)`` would); ``reset()`` draws the
+next one. ``terminated`` is an end with discount 0 (crash, divergence, out of the arena),
+``truncated`` the time limit; ``info["end"]`` says which (``"crashed"``, ``"diverged"``,
+``"left the arena"``, ``"time limit"``), and ``info["time_s"]`` is the simulated time.
+``step()`` after an end, or before the first ``reset()``, is a ``RuntimeError`` (dm_env
+would start a new episode unasked). No rendering.
 """
 
 from __future__ import annotations
@@ -59,30 +63,34 @@ class TailsitterEnv(gymnasium.Env[Observation, NDArray[np.float64]]):
     ):
         if render_mode is not None:
             raise ValueError(f"no render modes, got {render_mode!r}")
+        if "flat_observation" in options:
+            raise TypeError("pass flatten=, not flat_observation= (the Gym observation is flatten's)")
         self.render_mode = None
-        self.dm_env = load(task, **options)
+        self.dm_env = load(task, flat_observation=flatten, **options)
         self._flatten = flatten
+        self._stepping: str | None = "no episode: call reset() before step()"  # why not, or None
         spec = self.dm_env.observation_spec()
-        self._keys = tuple(spec)
         bounded = self.dm_env.action_spec()
         self.action_space = spaces.Box(
             low=np.broadcast_to(bounded.minimum, bounded.shape).astype(np.float64),
             high=np.broadcast_to(bounded.maximum, bounded.shape).astype(np.float64),
             dtype=np.float64,
         )
-        boxes: dict[str, spaces.Space[Any]] = {
-            key: spaces.Box(-np.inf, np.inf, shape=s.shape, dtype=np.float64) for key, s in spec.items()
-        }
-        if flatten:
-            size = sum(int(np.prod(s.shape)) for s in spec.values())
-            self.observation_space: spaces.Space[Any] = spaces.Box(-np.inf, np.inf, (size,), np.float64)
+        # An OrderedDict: given a plain dict, spaces.Dict sorts the keys.
+        boxes: OrderedDict[str, spaces.Space[Any]] = OrderedDict(
+            (key, spaces.Box(-np.inf, np.inf, shape=s.shape, dtype=np.float64)) for key, s in spec.items()
+        )
+        if flatten:  # the one array of the environment's flat observation
+            (flat,) = boxes.values()
+            self.observation_space: spaces.Space[Any] = flat
         else:
             self.observation_space = spaces.Dict(boxes)
 
     def _observation(self, observation: OrderedDict[str, NDArray[np.float64]]) -> Observation:
         if self._flatten:
-            return np.concatenate([observation[k] for k in self._keys])
-        return {k: observation[k] for k in self._keys}
+            (flat,) = observation.values()
+            return flat
+        return dict(observation)
 
     def _info(self) -> dict[str, Any]:
         return {"end": self.dm_env.task.end, "time_s": self.dm_env.physics.time()}
@@ -94,15 +102,18 @@ class TailsitterEnv(gymnasium.Env[Observation, NDArray[np.float64]]):
         if seed is not None:
             self.dm_env.task.reseed(seed)
         timestep = self.dm_env.reset()
+        self._stepping = None
         return self._observation(timestep.observation), self._info()
 
     def step(
         self, action: NDArray[np.float64]
     ) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
+        if self._stepping is not None:
+            raise RuntimeError(self._stepping)
         timestep = self.dm_env.step(action)
-        if timestep.first():  # stepped past an end without a reset: dm_env has started anew
-            return self._observation(timestep.observation), 0.0, False, False, self._info()
         ended = timestep.last()
+        if ended:
+            self._stepping = "episode ended: call reset() before step()"
         terminated = bool(ended and timestep.discount == 0.0)
         truncated = bool(ended and not terminated)
         reward = float(timestep.reward)

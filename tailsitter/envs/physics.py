@@ -40,11 +40,12 @@ class PogoPhysics(control.Physics):  # type: ignore[misc]  # dm_control is untyp
         self._monitor = SafetyMonitor(self.simulator)
         self._watch(self._state)
 
-    def start(self, initial: InitialState) -> VehicleState:
-        """Put the vehicle in ``initial`` at t = 0, holding the command it starts with."""
+    def start(self, initial: InitialState, *, wind_seed: int | None = None) -> VehicleState:
+        """Put the vehicle in ``initial`` at t = 0, holding the command it starts with, in the
+        air of ``wind_seed`` (the episode's turbulence; None: the simulator's last seed)."""
         left, right, rudder = initial.surfaces_rad
         self._command = Command(initial.throttle, left, right, rudder)
-        self._state = self.simulator.reset(initial)
+        self._state = self.simulator.reset(initial, wind_seed=wind_seed)
         return self._state
 
     def set_control(self, control: Command) -> None:

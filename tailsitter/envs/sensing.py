@@ -1,11 +1,15 @@
 """The sensor readings as observations (``sensors=True``): the vehicle's seeded
 :class:`~tailsitter.sensors.SensorSuite`, sampled once per control tick from the truth.
 
-Each reading is held between its samples, as the recorded telemetry holds it, and is zero
-before a sensor's first sample (the GNSS's first fix arrives after its latency): an
-observation must be finite. The accelerometer's truth is the mean acceleration over the last
-tick less gravity, in body axes (zero at an episode's first tick), as
-:meth:`tailsitter.avionics.Avionics.truth` takes it.
+Each reading is held between its samples, as the recorded telemetry holds it. Every sensor
+samples at an episode's first tick (each rate divides the control rate, which the loader
+checks, so tick 0 is a sample tick of each), the GNSS included: its latency is a history of
+the truth that starts with the first state, so its fixes over the first ``latency_s``
+describe that state, and later ones the state ``latency_s`` earlier. An observation is thus
+always a reading; the zeros it starts from stand only until that first sample, so that an
+observation is finite whatever. The accelerometer's truth is
+:func:`tailsitter.sensors.truth_sample`'s, as :meth:`tailsitter.avionics.Avionics.truth` takes
+it (zero acceleration at an episode's first tick).
 """
 
 from __future__ import annotations
@@ -16,8 +20,7 @@ from collections import OrderedDict
 import numpy as np
 from numpy.typing import NDArray
 
-from tailsitter import quaternion as quat
-from tailsitter.sensors import SensorSuite, SensorSuiteSpec, TruthSample
+from tailsitter.sensors import SensorSuite, SensorSuiteSpec, truth_sample
 from tailsitter.state import VehicleState
 
 # Observation name -> the suite's telemetry columns it gathers (units in both).
@@ -28,6 +31,10 @@ SENSOR_OBSERVATIONS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("gnss_velocity_ned_m_s", ("gnss_vel_north_m_s", "gnss_vel_east_m_s", "gnss_vel_down_m_s")),
     ("baro_pressure_pa", ("baro_pressure_pa",)),
     ("magnetometer_ut", ("mag_x_ut", "mag_y_ut", "mag_z_ut")),
+)
+# Every sensor observation (name, size), in the order the observation has them.
+SENSOR_SIZES: tuple[tuple[str, int], ...] = tuple(
+    (name, len(columns)) for name, columns in SENSOR_OBSERVATIONS
 )
 
 
@@ -41,7 +48,7 @@ class SensorReadings:
         self._suite: SensorSuite | None = None
         self._previous: VehicleState | None = None
         self._latest: OrderedDict[str, NDArray[np.float64]] = OrderedDict(
-            (name, np.zeros(len(columns))) for name, columns in SENSOR_OBSERVATIONS
+            (name, np.zeros(size)) for name, size in SENSOR_SIZES
         )
 
     def start(self, seed: int, state: VehicleState) -> None:
@@ -57,21 +64,8 @@ class SensorReadings:
         """This tick's readings (once per control tick)."""
         if self._suite is None:
             raise RuntimeError("no episode started")
-        previous = self._previous
-        if previous is None or state.time_s <= previous.time_s:
-            acceleration = np.zeros(3)
-        else:
-            dt = state.time_s - previous.time_s
-            acceleration = (state.velocity_ned_m_s - previous.velocity_ned_m_s) / dt
+        truth = truth_sample(state, self._previous, self._gravity)
         self._previous = state
-        truth = TruthSample(
-            time_s=state.time_s,
-            position_ned_m=state.position_ned_m,
-            velocity_ned_m_s=state.velocity_ned_m_s,
-            attitude=state.attitude,
-            body_rates_rad_s=state.body_rates_rad_s,
-            specific_force_body_m_s2=quat.attitude_matrix(state.attitude) @ (acceleration - self._gravity),
-        )
         columns = self._suite.telemetry(self._suite.sample(truth))
         for name, keys in SENSOR_OBSERVATIONS:
             values = [columns[k] for k in keys]

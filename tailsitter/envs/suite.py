@@ -32,6 +32,7 @@ from tailsitter.envs.tasks import (
     Transition,
     episode_random,
 )
+from tailsitter.errors import FieldError, InputError
 from tailsitter.runner import build_simulator
 from tailsitter.scenario import Scenario, load_scenario
 
@@ -88,11 +89,15 @@ class PogoEnvironment(control.Environment):  # type: ignore[misc]  # dm_control 
 
 
 def _toml(value: Any) -> str:
-    """A Python value as the TOML text of a ``--set`` value."""
+    """A Python value as the TOML text of a ``--set`` value. NumPy scalars and arrays become
+    Python ones first (``repr(np.float64(0.4))`` is ``np.float64(0.4)``, and ``np.int64`` is
+    no ``int``); booleans before numbers (``True`` is an ``int``)."""
+    if isinstance(value, np.generic | np.ndarray):
+        value = value.tolist()  # a NumPy scalar's tolist() is its Python scalar, as item() is
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int | float):
-        return repr(float(value)) if isinstance(value, float) and not math.isfinite(value) else repr(value)
+        return repr(value)  # TOML reads Python's float repr, inf and nan included
     if isinstance(value, str):
         return json.dumps(value)
     if isinstance(value, list | tuple):
@@ -139,7 +144,13 @@ def load(
 
     The same seed and actions give the same episodes bit for bit: the starts come from the
     task's ``RandomState`` over ``tailsitter.seeding.stream(seed, "envs.<task>")``, each
-    ``reset`` drawing the next; ``seed`` is also the scenario's (the turbulence, if any).
+    ``reset`` drawing the next start, sensor seed and wind seed (each episode its own
+    turbulence); ``seed`` is also the scenario's ``simulation.seed``.
+
+    Bad input is refused here, in one line, whatever the action mode: an option out of range
+    (``ValueError``), or an :class:`~tailsitter.errors.InputError` naming the scenario key (a
+    scenario value, an ``initial`` key the task would not honour, a controller rate the
+    sensors cannot serve with ``sensors=True``).
     """
     try:
         cls = TASKS[task]
@@ -156,6 +167,11 @@ def load(
     aero = cls.DEFAULT_AERO if aero is None else aero
     if aero not in ("hover", "full"):
         raise ValueError(f'aero must be "hover" or "full", got {aero!r}')
+    # Both scales, whichever mode reads them: a bad one is a mistake in any mode.
+    if not (math.isfinite(max_rate_rad_s) and max_rate_rad_s > 0.0):
+        raise ValueError(f"max_rate_rad_s must be finite and positive, got {max_rate_rad_s}")
+    if not 0.0 < max_lean_deg <= 180.0:
+        raise ValueError(f"max_lean_deg must lie in (0, 180], got {max_lean_deg}")
     settings = cls.scenario_overrides(aero)
     if time_limit_s is not None:
         settings.append(f"simulation.duration_s={_toml(float(time_limit_s))}")
@@ -173,13 +189,16 @@ def load(
     actions = action_map(
         action, scenario, max_rate_rad_s=max_rate_rad_s, max_lean_rad=math.radians(max_lean_deg)
     )
-    pogo_task = cls(
-        scenario,
-        actions,
-        random=episode_random(cls.name, seed),
-        offsets=offsets,
-        arena_m=cls.DEFAULT_ARENA_M if arena_m is None else arena_m,
-        sensors=sensors,
-    )
+    try:
+        pogo_task = cls(
+            scenario,
+            actions,
+            random=episode_random(cls.name, seed),
+            offsets=offsets,
+            arena_m=cls.DEFAULT_ARENA_M if arena_m is None else arena_m,
+            sensors=sensors,
+        )
+    except FieldError as error:  # a scenario key the task cannot take
+        raise InputError(f"load({task!r})", error.key, error.message) from None
     physics = PogoPhysics(build_simulator(scenario))
     return PogoEnvironment(physics, pogo_task, flat_observation=flat_observation)

@@ -2,13 +2,19 @@
 
 Common to every task (:class:`PogoTask`):
 
-- **Start.** The task's centre (a position, a heading) plus offsets drawn from the task's own
-  ``RandomState`` (:attr:`PogoTask.random`), each uniform: position per axis in
-  ``+-max_offset_m``, velocity per axis in ``+-max_speed_m_s``, a tilt of the nose off the
-  vertical in ``[0, max_tilt_deg]`` toward any azimuth, the belly's heading in
-  ``+-max_heading_deg``; at rest in rate, aloft, the motor at hover throttle, the surfaces at
-  zero. The draws come in that order, then the episode's sensor seed, whatever the options,
-  so that one seed gives the same starts with and without sensors.
+- **Start.** The scenario's own start (:meth:`~tailsitter.scenario.Scenario.initial_state`:
+  the ``initial`` table's position, velocity, body rates, heading, throttle, by default hover
+  throttle, aloft) plus offsets drawn from the task's own ``RandomState``
+  (:attr:`PogoTask.random`), each uniform: position per axis in ``+-max_offset_m``, velocity
+  per axis in ``+-max_speed_m_s``, a tilt of the nose off the vertical in
+  ``[0, max_tilt_deg]`` toward any azimuth (in place of ``initial.tilt_deg``, as the
+  scenario's own ``random_tilt_max_deg`` would be; :func:`~tailsitter.envs.load` refuses a
+  fixed tilt that a random one would replace), the belly's heading ``+-max_heading_deg`` off
+  ``initial.heading_deg``; the surfaces at zero. The draws come in that order, then the
+  episode's sensor seed and its wind seed (the turbulence's realisation,
+  :meth:`tailsitter.wind.WindSampler.reset`), whatever the options, so that one seed gives
+  the same starts with and without sensors or wind. An ``initial`` value the start would not
+  honour is refused by the loader in one line naming its key (:meth:`PogoTask.check_initial`).
 - **Observation** (an ``OrderedDict`` of float64 arrays): ``attitude`` (the paper's
   scalar-last quaternion of the body in NED, with eta4 >= 0), ``body_velocity_m_s`` (u, v,
   w), ``body_rates_rad_s`` (p, q, r), ``surfaces_rad`` (left elevon, right elevon, rudder,
@@ -43,10 +49,10 @@ from numpy.typing import NDArray
 from tailsitter import quaternion as quat
 from tailsitter import seeding
 from tailsitter.control.attitude import error_quaternion
-from tailsitter.control.hover import desired_attitude
 from tailsitter.envs.actions import ActionMap
 from tailsitter.envs.physics import PogoPhysics
-from tailsitter.envs.sensing import SENSOR_OBSERVATIONS, SensorReadings
+from tailsitter.envs.sensing import SENSOR_SIZES, SensorReadings
+from tailsitter.errors import FieldError
 from tailsitter.paths import path_from_tables
 from tailsitter.scenario import Scenario
 from tailsitter.state import InitialState, VehicleState
@@ -192,10 +198,15 @@ class PogoTask(control.Task):  # type: ignore[misc]  # dm_control is untyped
         if sensors:
             if self.plant.sensors is None:
                 raise ValueError(f"sensors=True: the vehicle {self.plant.name!r} has no [sensors] tables")
+            try:  # as build_policy checks them for a run
+                self.plant.sensors.check_rates(self.rate_hz)
+            except FieldError as error:
+                message = f"sensors=True: the vehicle's sensors.{error.key} {error.message}"
+                raise FieldError("controller.rate_hz", message) from None
             self._sensors = SensorReadings(
                 self.plant.sensors, self.rate_hz, self.plant.environment.gravity_m_s2
             )
-        self._hover_throttle = math.sqrt(self.plant.weight_n / self.plant.max_thrust_n)
+        self.check_initial(scenario, offsets)
         self._max_speed = self.plant.propeller.max_speed_rad_s
         self._ticks = 0
         self._last_action = np.zeros(ACTION_SIZE)
@@ -205,9 +216,45 @@ class PogoTask(control.Task):  # type: ignore[misc]  # dm_control is untyped
 
     # The parts a task defines.
 
-    def centre(self) -> tuple[Array, float]:
-        """Where the start's offsets are taken from: NED position (m), belly heading (rad)."""
-        raise NotImplementedError
+    # Whether the task reads initial.random_tilt_max_deg and random_heading_max_deg (as the
+    # defaults of its tilt and heading offsets); a task that does not refuses them.
+    READS_RANDOM_BOUNDS: ClassVar[bool] = False
+
+    def check_initial(self, scenario: Scenario, offsets: Offsets) -> None:
+        """Refuse, naming the key (:class:`~tailsitter.errors.FieldError`), an ``initial``
+        value the start would not honour: on the ground (the tasks start aloft), a fixed tilt
+        the random one replaces, random bounds the task does not read (its options say them),
+        or a start within 1 m of the ground once offset."""
+        i = scenario.initial
+        if i.on_ground:
+            raise FieldError("initial.on_ground", f"the {self.name} task starts aloft: leave it false")
+        if offsets.max_tilt_deg > 0.0:
+            for key in ("tilt_deg", "tilt_toward_deg"):
+                if getattr(i, key) != 0.0:
+                    raise FieldError(
+                        f"initial.{key}",
+                        f"the start's tilt is drawn (max_tilt_deg = {offsets.max_tilt_deg:g}); "
+                        "pass max_tilt_deg=0 to start at a fixed tilt",
+                    )
+        if not self.READS_RANDOM_BOUNDS:
+            for key, option in (
+                ("random_tilt_max_deg", "max_tilt_deg"),
+                ("random_heading_max_deg", "max_heading_deg"),
+            ):
+                if getattr(i, key) != 0.0:
+                    raise FieldError(
+                        f"initial.{key}", f"the {self.name} task's bound is the {option} option: pass that"
+                    )
+        lowest = i.altitude_m - offsets.max_offset_m
+        if lowest < 1.0:
+            raise ValueError(
+                f"the start could be {lowest:.2f} m up (initial.altitude_m less max_offset_m): "
+                "keep it at least 1 m above the ground"
+            )
+
+    def anchor(self, state: VehicleState) -> None:
+        """The episode's first state, before anything is observed: a task whose target moves
+        with the start sets it here (the transition's path); by default nothing."""
 
     def target(self, time_s: float) -> Target:
         """Where the vehicle should be at ``time_s``; the arena is centred there too."""
@@ -257,32 +304,36 @@ class PogoTask(control.Task):  # type: ignore[misc]  # dm_control is untyped
         self._random = episode_random(self.name, seed)
 
     def draw_initial(self) -> InitialState:
-        """The start of an episode: the centre and the offsets (module docstring)."""
-        r, o = self._random, self.offsets
-        position, heading = self.centre()
-        offset = r.uniform(-o.max_offset_m, o.max_offset_m, 3)
-        velocity = r.uniform(-o.max_speed_m_s, o.max_speed_m_s, 3)
-        tilt = math.radians(r.uniform(0.0, o.max_tilt_deg))
-        toward = r.uniform(-math.pi, math.pi)
-        heading += math.radians(r.uniform(-o.max_heading_deg, o.max_heading_deg))
-        # Leaning toward azimuth `toward` is a turn about (sin, -cos, 0) (tailsitter.envs.actions).
-        lean = np.array([math.sin(toward), -math.cos(toward), 0.0]) * tilt
-        attitude = desired_attitude(lean, heading)
-        north, east, down = (position + offset).tolist()
-        vn, ve, vd = velocity.tolist()
-        a1, a2, a3, a4 = attitude.tolist()
-        return InitialState(
-            position_ned_m=(north, east, down),
+        """The start of an episode: the scenario's, offset (module docstring)."""
+        r, o, i = self._random, self.offsets, self.scenario.initial
+        north, east, down = r.uniform(-o.max_offset_m, o.max_offset_m, 3).tolist()
+        vn, ve, vd = (np.array(i.velocity_ned_m_s) + r.uniform(-o.max_speed_m_s, o.max_speed_m_s, 3)).tolist()
+        tilt = float(r.uniform(0.0, o.max_tilt_deg))
+        toward = float(r.uniform(-180.0, 180.0))
+        heading = float(r.uniform(-o.max_heading_deg, o.max_heading_deg))
+        # The scenario's own construction of a start (Scenario.initial_state), its random
+        # draws off: the task has drawn them, from its own stream.
+        start = dataclasses.replace(
+            i,
+            north_m=i.north_m + north,
+            east_m=i.east_m + east,
+            altitude_m=i.altitude_m - down,
             velocity_ned_m_s=(vn, ve, vd),
-            attitude=(a1, a2, a3, a4),
-            throttle=self._hover_throttle,
-            on_ground=False,
+            heading_deg=i.heading_deg + heading,
+            tilt_deg=tilt if o.max_tilt_deg > 0.0 else i.tilt_deg,
+            tilt_toward_deg=toward if o.max_tilt_deg > 0.0 else i.tilt_toward_deg,
+            random_tilt_max_deg=0.0,
+            random_heading_max_deg=0.0,
         )
+        return dataclasses.replace(self.scenario, initial=start).initial_state(self.plant)
 
     def initialize_episode(self, physics: PogoPhysics) -> None:
         self.initial = self.draw_initial()
         sensor_seed = int(self._random.randint(0, 2**31 - 1))
-        state = physics.start(self.initial)
+        wind_seed = int(self._random.randint(0, 2**31 - 1))
+        state = physics.start(self.initial, wind_seed=wind_seed)
+        self._errors = None
+        self.anchor(state)
         self.actions.reset(state)
         self._ticks = 0
         self._last_action = np.zeros(ACTION_SIZE)
@@ -311,7 +362,7 @@ class PogoTask(control.Task):  # type: ignore[misc]  # dm_control is untyped
         obs: OrderedDict[str, Array] = OrderedDict(
             [
                 ("attitude", quat.shortest(s.attitude)),
-                ("body_velocity_m_s", errors.body(s.velocity_ned_m_s)),
+                ("body_velocity_m_s", s.body_velocity_m_s),
                 ("body_rates_rad_s", s.body_rates_rad_s.copy()),
                 ("surfaces_rad", np.array([s.elevon_left_rad, s.elevon_right_rad, s.rudder_rad])),
                 ("throttle", np.array([s.propeller_speed_rad_s / self._max_speed])),
@@ -326,7 +377,7 @@ class PogoTask(control.Task):  # type: ignore[misc]  # dm_control is untyped
     def observation_spec(self, physics: PogoPhysics) -> OrderedDict[str, Any]:
         sizes = [*COMMON_OBSERVATIONS, *self.TASK_OBSERVATIONS, ("last_action", ACTION_SIZE)]
         if self._sensors is not None:
-            sizes += [(name, len(columns)) for name, columns in SENSOR_OBSERVATIONS]
+            sizes += SENSOR_SIZES
         return OrderedDict((name, specs.Array((n,), np.float64, name=name)) for name, n in sizes)
 
     def action_spec(self, physics: PogoPhysics) -> Any:
@@ -352,7 +403,8 @@ class PogoTask(control.Task):  # type: ignore[misc]  # dm_control is untyped
 
 class Hover(PogoTask):
     """Reach and hold a waypoint: the scenario's waypoint schedule (by default one waypoint,
-    10 m up over the origin, belly north), from a start offset from its first waypoint.
+    10 m up over the origin, belly north), from a start offset from the scenario's ``initial``
+    one (by default on that waypoint; move ``initial`` with the waypoint to keep it there).
 
     Observations: ``position_error_body_m``, ``velocity_error_body_m_s`` (to the schedule's
     reference, body axes, target less vehicle) and ``attitude_error`` (Eq. 26's error
@@ -388,13 +440,6 @@ class Hover(PogoTask):
         self.schedule = scenario.reference.schedule()
         self._upright = (0.0, quat.vertical(0.0))
         super().__init__(scenario, actions, **kwargs)
-        lowest = -float(self.centre()[0][2]) - self.offsets.max_offset_m
-        if lowest < 1.0:
-            raise ValueError(f"the start could be {lowest:.2f} m up: keep it at least 1 m above the ground")
-
-    def centre(self) -> tuple[Array, float]:
-        ref = self.schedule.reference(0.0)
-        return ref.position_ned_m, ref.heading_rad
 
     def target(self, time_s: float) -> Target:
         ref = self.schedule.reference(time_s)
@@ -414,16 +459,17 @@ class AttitudeRecovery(PogoTask):
     the heading up to ``initial.random_heading_max_deg`` = 180 deg off), to be brought to and
     held at eta_v turned to ``reference.hold_heading_deg``.
 
-    Observations: ``position_error_body_m``, ``velocity_error_body_m_s`` (to the start point,
+    Observations: ``position_error_body_m``, ``velocity_error_body_m_s`` (to the ``initial`` point,
     at rest) and ``attitude_error`` (Eq. 26's error quaternion to the held attitude).
 
     Reward: ``U * (0.5 + 0.5 S)``, U = 1 within 5 deg of the held attitude (the run summary's
     recovery criterion; 0.1 at 95 deg), S = 1 below 0.5 rad/s of body rate (0.1 at 5.5 rad/s):
     upright earns at least half, upright and still all. Arena: ``arena_m`` (30 m) from the
-    start point; the ground, 50 m below, is the safety monitor's.
+    ``initial`` point; the ground, 50 m below, is the safety monitor's.
     """
 
     name = "attitude_recovery"
+    READS_RANDOM_BOUNDS = True
     TASK_OBSERVATIONS = (("position_error_body_m", 3), ("velocity_error_body_m_s", 3), ("attitude_error", 4))
     BASE_SCENARIO = "attitude_recovery"
     DEFAULT_AERO = "hover"
@@ -439,11 +485,7 @@ class AttitudeRecovery(PogoTask):
         super().__init__(scenario, actions, **kwargs)
         i = scenario.initial
         self._start = np.array([i.north_m, i.east_m, -i.altitude_m])
-        self._heading = math.radians(i.heading_deg)
         self.held = quat.vertical(math.radians(scenario.reference.hold_heading_deg))
-
-    def centre(self) -> tuple[Array, float]:
-        return self._start, self._heading
 
     def target(self, time_s: float) -> Target:
         return Target(self._start, np.zeros(3), self.held)
@@ -458,8 +500,11 @@ class Transition(PogoTask):
     """Follow a timed hover-to-cruise-to-hover path: the scenario's ``reference.segments``
     (by default a climb, the Fig. 7 transition to 10 m/s, a short cruise, the pull-up, the
     transition back and a hover), its vertical plane along ``reference.path_heading_deg``
-    from a fixed origin (the scenario's ``initial`` north, east and altitude; 20 m up), which
-    the start is offset from.
+    from the episode's start: the path is anchored where the vehicle starts (the scenario's
+    ``initial`` position, 20 m up, plus the episode's offset), as the built-in trajectory
+    policy anchors it where its first tick finds the vehicle, so that the baseline flies the
+    path the task scores. The start's belly heading is ``initial.heading_deg`` (0, as the
+    default path's): give it with another ``path_heading_deg``, as for ``tailsitter run``.
 
     Only meaningful with ``aero = "full"``: the paper's hover model (``aero = "hover"``) has
     no freestream forces, so no wing lift; there the path can only be flown on the thrust,
@@ -467,7 +512,8 @@ class Transition(PogoTask):
 
     Observations: ``position_error_body_m``, ``velocity_error_body_m_s`` (to the path, body
     axes, path less vehicle) and ``path_progress`` (time over the path's duration: the path
-    is timed).
+    is timed; clipped to [0, 1]: 1 from the path's end on, since the episode is its duration
+    rounded up to whole seconds).
 
     Reward: ``P * (0.5 + 0.5 V)``, P = 1 within 1 m of the path (0.1 at 11 m), V = 1 within
     1 m/s of its velocity (0.1 at 6 m/s). Arena: ``arena_m`` (30 m) from the path's point
@@ -506,13 +552,14 @@ class Transition(PogoTask):
         super().__init__(scenario, actions, **kwargs)
         i = scenario.initial
         self.path = scenario.reference.path()
+        # The path's start, NED, m: the nominal start until an episode anchors it (anchor).
         self.origin = np.array([i.north_m, i.east_m, -i.altitude_m])
         h = math.radians(scenario.reference.path_heading_deg)
-        self._heading = h
         self._along = np.array([math.cos(h), math.sin(h), 0.0])
 
-    def centre(self) -> tuple[Array, float]:
-        return self.origin, self._heading
+    def anchor(self, state: VehicleState) -> None:
+        """The path starts where the episode does (the class docstring)."""
+        self.origin = state.position_ned_m.copy()
 
     def target(self, time_s: float) -> Target:
         p = self.path.sample(time_s)
@@ -522,7 +569,7 @@ class Transition(PogoTask):
 
     def task_observations(self, state: VehicleState, errors: Errors) -> OrderedDict[str, Array]:
         obs = super().task_observations(state, errors)
-        obs["path_progress"] = np.array([state.time_s / self.path.duration_s])
+        obs["path_progress"] = np.array([min(max(state.time_s / self.path.duration_s, 0.0), 1.0)])
         return obs
 
     def reward(self, state: VehicleState, errors: Errors) -> float:

@@ -159,8 +159,12 @@ class Simulator:
         """Height of the body origin above the ground when standing upright on the feet."""
         return self.standing_height(self.params)
 
-    def reset(self, initial: InitialState) -> VehicleState:
-        """Put the vehicle in ``initial`` at t = 0, actuators settled at its commands."""
+    def reset(self, initial: InitialState, *, wind_seed: int | None = None) -> VehicleState:
+        """Put the vehicle in ``initial`` at t = 0, actuators settled at its commands, the air
+        back at its t = 0. ``wind_seed``: the turbulence's seed from now on (an episode's own
+        realisation, :meth:`tailsitter.wind.WindSampler.reset`); None keeps the one it has (at
+        first the ``seed`` it was built with), so a run's air replays bit for bit. No effect
+        in still air or without turbulence."""
         m, d, h = self.model, self.data, self.handles
         mujoco.mj_resetData(m, d)
         north, east, down = initial.position_ned_m
@@ -181,7 +185,7 @@ class Simulator:
             d.act[m.actuator_actadr[actuator]] = d.ctrl[actuator]
         mujoco.mj_forward(m, d)
         if self._wind is not None:
-            self._wind.reset()
+            self._wind.reset(wind_seed)
             self._sample_wind()
         return self.state()
 

@@ -16,6 +16,7 @@ from tailsitter.sensors.readings import (
     MagnetometerReading,
     Readings,
     TruthSample,
+    truth_sample,
 )
 from tailsitter.sensors.specs import BarometerSpec, GnssSpec, ImuSpec, MagnetometerSpec, SensorSuiteSpec
 from tailsitter.sensors.suite import TELEMETRY_COLUMNS, SensorSuite
@@ -41,4 +42,5 @@ __all__ = [
     "isa_pressure_pa",
     "pressure_altitude_m",
     "ticks_per_sample",
+    "truth_sample",
 ]

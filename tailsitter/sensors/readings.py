@@ -8,9 +8,15 @@ that sensor has no new sample.
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
+
+from tailsitter import quaternion as quat
+
+if TYPE_CHECKING:
+    from tailsitter.state import VehicleState
 
 Vector = NDArray[np.float64]
 
@@ -28,6 +34,29 @@ class TruthSample:
     attitude: Vector
     body_rates_rad_s: Vector
     specific_force_body_m_s2: Vector
+
+
+def truth_sample(state: VehicleState, previous: VehicleState | None, gravity_ned_m_s2: Vector) -> TruthSample:
+    """What the sensors sample at the tick of ``state``, ``previous`` the state of the tick
+    before (None at a run's first tick). The specific force is the mean acceleration over the
+    ticks between, ``(v - v_prev) / (t - t_prev)``, less gravity (``gravity_ned_m_s2``, NED,
+    m/s^2: (0, 0, g)), in body axes at the tick: the delta-velocity an IMU integrates between
+    samples. With no earlier tick (or no time since it) the acceleration is taken as zero: the
+    vehicle standing, or released at rest, reads -g rotated into the body. One function for
+    :class:`~tailsitter.avionics.Avionics` and the environments' readings, so both read the
+    same accelerometer."""
+    if previous is None or state.time_s <= previous.time_s:
+        acceleration = np.zeros(3)
+    else:
+        acceleration = (state.velocity_ned_m_s - previous.velocity_ned_m_s) / (state.time_s - previous.time_s)
+    return TruthSample(
+        time_s=state.time_s,
+        position_ned_m=state.position_ned_m,
+        velocity_ned_m_s=state.velocity_ned_m_s,
+        attitude=state.attitude,
+        body_rates_rad_s=state.body_rates_rad_s,
+        specific_force_body_m_s2=quat.attitude_matrix(state.attitude) @ (acceleration - gravity_ned_m_s2),
+    )
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
