@@ -230,7 +230,7 @@ def test_the_builtin_sweep_loads_and_varies_twenty_percent() -> None:
     root leading edge)."""
     sweep = load_sweep("hover_robustness")
     assert sweep.base.name == "fig4_hover"
-    assert sweep.spec.runs == 200
+    assert sweep.spec.runs == 1000
     for i in range(50):
         s = job(sweep, i).samples
         for name in ("mass_scale", "inertia_scale", "thrust_coefficient_scale"):
