@@ -687,3 +687,13 @@ def test_every_sensor_observation_is_a_reading_from_the_first_tick() -> None:
     assert obs["imu_accel_m_s2"][0] == pytest.approx(9.81, abs=1.0)
     assert float(np.linalg.norm(obs["magnetometer_ut"])) > 10.0  # the earth's ~50 uT
     assert all(np.all(obs[name] != 0.0) for name, _ in SENSOR_OBSERVATIONS)
+
+
+def test_the_scenarios_sensor_keys_are_honoured_or_refused() -> None:
+    """``sensors.enabled = true`` asks for the readings as the option does (the same
+    observation keys); an estimated state is not the environment's to give: refused by key."""
+    by_option = envs.load("hover", seed=0, sensors=True, time_limit_s=0.1)
+    by_key = envs.load("hover", seed=0, time_limit_s=0.1, **{"sensors.enabled": True})
+    assert list(by_key.observation_spec()) == list(by_option.observation_spec())
+    with pytest.raises(InputError, match=r"controller\.state_source: the agent is given the true state"):
+        envs.load("hover", seed=0, **{"controller.state_source": "estimate"})

@@ -131,7 +131,8 @@ def load(
     ``aero``: ``"hover"`` (the paper's Sec. II model) or ``"full"`` (the full envelope);
     default the task's (``transition``: full). ``action``: ``"surfaces"``, ``"rates"`` or
     ``"attitude"`` (:mod:`tailsitter.envs.actions`; ``max_rate_rad_s`` and ``max_lean_deg``
-    scale the last two). ``sensors``: add the sensor readings to the observation.
+    scale the last two). ``sensors``: add the sensor readings to the observation (so does
+    the scenario key ``sensors.enabled``).
     ``time_limit_s``: the episode's length (the scenario's ``simulation.duration_s``; default
     the task's: 10 s, 5 s, the path's). ``flat_observation``: one concatenated array.
     ``arena_m`` and ``max_*``: the arena and the start's offsets (:mod:`tailsitter.envs.tasks`).
@@ -179,6 +180,13 @@ def load(
     scenario = load_scenario(cls.BASE_SCENARIO, settings, seed=seed)
     if scenario.simulation.plant != "mujoco":
         raise ValueError('the environments fly the 6-DOF MuJoCo plant (simulation.plant = "mujoco")')
+    if scenario.controller.state_source != "truth":
+        raise InputError(
+            f"load({task!r})",
+            "controller.state_source",
+            "the agent is given the true state and, with sensors, the readings: an estimator is its own",
+        )
+    sensors = sensors or scenario.sensors.enabled  # the scenario's sensors.enabled asks for them too
     defaults = cls.default_offsets(scenario)
     offsets = Offsets(
         max_offset_m=defaults.max_offset_m if max_offset_m is None else max_offset_m,
