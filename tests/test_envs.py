@@ -693,7 +693,9 @@ def test_the_scenarios_sensor_keys_are_honoured_or_refused() -> None:
     """``sensors.enabled = true`` asks for the readings as the option does (the same
     observation keys); an estimated state is not the environment's to give: refused by key."""
     by_option = envs.load("hover", seed=0, sensors=True, time_limit_s=0.1)
-    by_key = envs.load("hover", seed=0, time_limit_s=0.1, **{"sensors.enabled": True})
+    enabled: dict[str, Any] = {"sensors.enabled": True}
+    by_key = envs.load("hover", seed=0, time_limit_s=0.1, **enabled)
     assert list(by_key.observation_spec()) == list(by_option.observation_spec())
     with pytest.raises(InputError, match=r"controller\.state_source: the agent is given the true state"):
-        envs.load("hover", seed=0, **{"controller.state_source": "estimate"})
+        estimate: dict[str, Any] = {"controller.state_source": "estimate"}
+        envs.load("hover", seed=0, **estimate)
