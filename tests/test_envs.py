@@ -696,6 +696,6 @@ def test_the_scenarios_sensor_keys_are_honoured_or_refused() -> None:
     enabled: dict[str, Any] = {"sensors.enabled": True}
     by_key = envs.load("hover", seed=0, time_limit_s=0.1, **enabled)
     assert list(by_key.observation_spec()) == list(by_option.observation_spec())
+    estimate: dict[str, Any] = {"controller.state_source": "estimate"}
     with pytest.raises(InputError, match=r"controller\.state_source: the agent is given the true state"):
-        estimate: dict[str, Any] = {"controller.state_source": "estimate"}
         envs.load("hover", seed=0, **estimate)
