@@ -400,6 +400,25 @@ class AttitudeController:
             error=error, delta_a_rad=out[0], delta_e_rad=out[1], delta_r_rad=out[2], gain_scale=scale
         )
 
+    def cancelled(
+        self,
+        state: VehicleState,
+        desired: ArrayLike,
+        cancel: MomentCancellation | None,
+        desired_rates_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ) -> AttitudeOutput:
+        """The loop on ``desired`` with the full model's moments cancelled (``cancel``, from
+        :func:`cancel_moments`: its gain scales and feed-forward) or, with None, alone."""
+        if cancel is None:
+            return self(state, desired, desired_rates_rad_s=desired_rates_rad_s)
+        return self(
+            state,
+            desired,
+            channel_scales=cancel.scales,
+            feedforward_rad=cancel.feedforward_rad,
+            desired_rates_rad_s=desired_rates_rad_s,
+        )
+
 
 def _clip(value: float, limit: float) -> float:
     return min(max(value, -limit), limit)

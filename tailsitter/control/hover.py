@@ -486,17 +486,12 @@ class HoverController:
             rates = quat.attitude_matrix(state.attitude) @ np.array([0.0, 0.0, heading_rate])
             desired_rates = (float(rates[0]), float(rates[1]), float(rates[2]))
         desired = desired_attitude(phi, heading)
-        if self.aero is None or landed:  # standing, the motor cut: nothing to cancel
-            out = self.attitude(state, desired, desired_rates_rad_s=desired_rates)
-        else:
-            cancel = cancel_moments(self.params, self.aero, state, self._power, rudder=True, reversible=True)
-            out = self.attitude(
-                state,
-                desired,
-                channel_scales=cancel.scales,
-                feedforward_rad=cancel.feedforward_rad,
-                desired_rates_rad_s=desired_rates,
-            )
+        cancel = (
+            None  # standing, the motor cut: nothing to cancel
+            if self.aero is None or landed
+            else cancel_moments(self.params, self.aero, state, self._power, rudder=True, reversible=True)
+        )
+        out = self.attitude.cancelled(state, desired, cancel, desired_rates)
         left, right = mix_elevons(out.delta_a_rad, out.delta_e_rad, self._elevon_limit)
         throttle, thrust = self._throttle(ref, state, landed)
         self._telemetry = {

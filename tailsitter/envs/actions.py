@@ -135,17 +135,8 @@ class _InnerLoop:
         desired: Array,
         rates: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> Command:
-        if self._cancel is None:
-            out = self.controller(state, desired, desired_rates_rad_s=rates)
-        else:
-            cancel = self._cancel(state)
-            out = self.controller(
-                state,
-                desired,
-                channel_scales=cancel.scales,
-                feedforward_rad=cancel.feedforward_rad,
-                desired_rates_rad_s=rates,
-            )
+        cancel = None if self._cancel is None else self._cancel(state)
+        out = self.controller.cancelled(state, desired, cancel, rates)
         left, right = mix_elevons(out.delta_a_rad, out.delta_e_rad, self._limit)
         return Command(throttle, left, right, out.delta_r_rad)
 
