@@ -86,12 +86,17 @@ class Progress:
 
 
 def _default_out(name: str) -> Path:
+    """``runs/<name>-<time>``: a folder in runs/, whatever the name holds (any character but
+    letters, digits, ``_ . -`` becomes ``_``, as does ``..``; leading dots are dropped). Sweep
+    names are validated at load; scenario names are not."""
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = Path("runs") / f"{name}-{stamp}"
+    kept = "".join(c if c.isascii() and (c.isalnum() or c in "_.-") else "_" for c in name)
+    safe = kept.replace("..", "__").lstrip(".") or "run"
+    out = Path("runs") / f"{safe}-{stamp}"
     n = 1
     while out.exists():
         n += 1
-        out = Path("runs") / f"{name}-{stamp}-{n}"
+        out = Path("runs") / f"{safe}-{stamp}-{n}"
     return out
 
 
@@ -358,14 +363,24 @@ def _cmd_corridor(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     """A Monte Carlo sweep (tailsitter.sweep): the runs missing from --out flown locally or on
     Ray, the table, summary and plots written as they finish; 0 when every run is in the
-    table (whatever each run's status), 130 interrupted (resumable), 1 runs lost to a worker."""
+    table (whatever each run's status), 130 interrupted (resumable), 1 runs a backend could
+    make no row of (the built-in ones make a row of every run)."""
     from tailsitter.sweep import LocalBackend, RayBackend, load_sweep, run_sweep
+    from tailsitter.sweep.driver import summary_line
     from tailsitter.sweep.work import Backend
 
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", None, f"{args.workers}: expected 1 or more")
-    if args.threads < 1:
+    if args.threads is not None and args.threads < 1:
         raise InputError("--threads", None, f"{args.threads}: expected 1 or more")
+    if args.backend == "ray":
+        for flag, value in (("--workers", args.workers), ("--threads", args.threads)):
+            if value is not None:
+                raise InputError(
+                    flag,
+                    None,
+                    "a local backend's setting: expected without --backend ray (Ray uses every CPU)",
+                )
     if args.address is not None and args.backend != "ray":
         raise InputError("--address", None, "a Ray cluster's address: expected with --backend ray")
     if args.resume and not args.out:
@@ -375,43 +390,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     backend: Backend = (
         RayBackend(args.address)
         if args.backend == "ray"
-        else LocalBackend(args.workers or os.cpu_count() or 1, args.threads)
+        else LocalBackend(args.workers or os.cpu_count() or 1, args.threads or 1)
     )
     result = run_sweep(
         sweep, out, backend, resume=args.resume, keep_failures=args.keep_failures, plot=not args.no_plot
     )
-    report = result.report
-    success = report["success"]
-    others = ", ".join(f"{n} {s}" for s, n in report["status_counts"].items() if s != "ok")
-    rate = ""
-    if success["runs"]:
-        low, high = success["ci95"]
-        rate = f" ({success['rate']:.1%}, 95% CI {low:.1%}-{high:.1%}, Wilson)"
-    metric = ""
-    for name, label in (
-        ("tracking.position_error_m.rms", "position error rms"),
-        ("tracking.x_error_m.max", "path error max |x|"),
-        ("tracking.attitude_error_deg.settled_s", "attitude within 5 deg at"),
-    ):
-        p = report["metrics"].get(name)
-        if p and p["n"]:
-            unit = name.rsplit(".", 2)[-2].rsplit("_", 1)[-1] if not name.endswith("_s") else "s"
-            metric = f"; {label} p50 {p['p50']:.3g} {unit} (p5 {p['p5']:.3g}, p95 {p['p95']:.3g})"
-            break
-    print(
-        f"{sweep.name}: {report['completed']} of {report['runs']} runs of {sweep.base.name}, "
-        f"{success['ok']} ok{rate}{'; ' + others if others else ''}{metric}; "
-        f"{result.flown} flown now; results in {out}"
-    )
+    print(summary_line(sweep, result))
     again = f"tailsitter sweep {args.file} --out {out} --resume"
     if result.interrupted:
         print(f"tailsitter: interrupted; the runs flown are kept, continue with: {again}", file=sys.stderr)
         return INTERRUPTED
     if result.lost:
-        print(
-            f"tailsitter: {result.lost} runs lost to a worker that died; fly them with: {again}",
-            file=sys.stderr,
-        )
+        print(f"tailsitter: {result.lost} runs have no row; fly them with: {again}", file=sys.stderr)
         return 1
     return 0
 
@@ -492,9 +482,11 @@ def _parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("file", help="a built-in sweep name (hover_robustness) or a sweep .toml file")
     sweep.add_argument("--out", help="output folder (default: runs/<sweep>-<timestamp>)")
-    sweep.add_argument("--workers", type=int, help="local worker processes (default: the machine's cores)")
     sweep.add_argument(
-        "--threads", type=int, default=1, help="stepping threads of each worker's batch (default 1)"
+        "--workers", type=int, help="local worker processes (default: the machine's cores; local backend)"
+    )
+    sweep.add_argument(
+        "--threads", type=int, help="stepping threads of each worker's batch (default 1; local backend)"
     )
     sweep.add_argument("--backend", choices=("local", "ray"), default="local", help="where the runs fly")
     sweep.add_argument("--address", help="with --backend ray: the cluster (default: a local Ray)")

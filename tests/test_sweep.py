@@ -8,6 +8,7 @@ import csv
 import io
 import json
 import math
+import os
 import tomllib
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -18,16 +19,18 @@ import pyarrow.parquet as pq
 import pytest
 
 from tailsitter import batch, schema, seeding
-from tailsitter.cli import main
+from tailsitter.cli import _default_out, main
 from tailsitter.errors import InputError
 from tailsitter.runner import run
 from tailsitter.scenario import Scenario, load_scenario
 from tailsitter.sweep import LocalBackend, Sweep, load_sweep, run_sweep
+from tailsitter.sweep import plots as sweep_plots
 from tailsitter.sweep import work as sweep_work
+from tailsitter.sweep.driver import summary_line
 from tailsitter.sweep.replay import failure_folder, to_toml
 from tailsitter.sweep.results import Row
 from tailsitter.sweep.sampling import Job, job, run_stream
-from tailsitter.sweep.stats import percentiles, wilson_interval
+from tailsitter.sweep.stats import percentiles, success, wilson_interval
 from tailsitter.sweep.work import Outcome, flatten_metrics
 
 # Four 2 s flights of Fig. 4's take-off (2000 physics steps each, ~0.03 s a run once compiled).
@@ -236,8 +239,17 @@ def test_the_builtin_sweep_loads_and_varies_twenty_percent() -> None:
         for name in ("mass_scale", "inertia_scale", "thrust_coefficient_scale"):
             assert 0.8 <= float(s[name]) < 1.2
         assert abs(float(s["cm_aft_shift_m"])) <= 0.0469
-    root_le = sweep.base.vehicle_params().wing.leading_edge_x_m(0.0)
+    wing = sweep.base.vehicle_params().wing
+    root_le = wing.leading_edge_x_m(0.0)
     assert math.isclose(0.2 * root_le, 0.0469, abs_tol=1e-4)
+    # The mean aerodynamic chord of a trapezoid, 2/3 c_r (1 + l + l^2) / (1 + l), l = c_t / c_r:
+    # 0.6145 m and 0.12 m give 0.423 m, of which 0.0469 m is 11 %: what the description says.
+    taper = wing.tip_chord_m / wing.root_chord_m
+    mac = 2.0 / 3.0 * wing.root_chord_m * (1.0 + taper + taper**2) / (1.0 + taper)
+    assert 0.0469 / mac == pytest.approx(0.11, abs=0.005)
+    text = " ".join(sweep.spec.description.split())
+    assert "+-0.047 m (20 % of the CM's 0.2345 m" in text
+    assert "about +-11 % of the mean aerodynamic chord" in text
 
 
 # --- statistics ----------------------------------------------------------------------------
@@ -253,6 +265,17 @@ def test_wilson_interval_by_hand() -> None:
     assert wilson_interval(0, 10) == pytest.approx((0.0, 0.277533), abs=1e-6)
     assert wilson_interval(10, 10)[1] == 1.0
     assert wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def test_the_rate_is_over_the_runs_flown() -> None:
+    """3 ok, 1 crashed, 1 diverged, 1 invalid, 2 error: 3 of the 5 flights, 0.6, with the
+    interval of 3 of 5; the invalid and error runs counted apart. None flown: no rate."""
+    rate = success(["ok", "invalid", "ok", "crashed", "error", "diverged", "ok", "error"])
+    assert (rate["ok"], rate["flown"], rate["rate"]) == (3, 5, 0.6)
+    assert rate["ci95"] == list(wilson_interval(3, 5))
+    assert (rate["invalid"], rate["error"]) == (1, 2)
+    nothing = success(["invalid", "error"])
+    assert (nothing["flown"], nothing["rate"], nothing["ci95"]) == (0, None, [0.0, 1.0])
 
 
 def test_percentiles_skip_missing_values() -> None:
@@ -278,6 +301,33 @@ def test_flattened_metrics_name_every_number() -> None:
     }
 
 
+def test_the_plots_say_how_many_runs_they_cannot_draw(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An invalid and an error row have no metrics (NaN): no panel shows them; each figure's
+    title says 2 were left out, and which. A crashed run's metrics are drawn (red)."""
+    nan = math.nan
+    statuses = ["ok", "invalid", "error", "crashed"]
+    metrics = {
+        "simulated_time_s": [2.0, nan, nan, 0.7],
+        "tracking.position_error_m.rms": [0.1, nan, nan, 0.4],
+        "tracking.segments.1.x_m.rms": [0.1, nan, nan, nan],  # not plotted: no headline
+    }
+    assert sweep_plots.unplotted(statuses, metrics) == {"error": 1, "invalid": 1}
+    titles: list[str] = []
+    real = sweep_plots._grid
+
+    def grid(panels: int, title: str) -> Any:
+        titles.append(title)
+        return real(panels, title)
+
+    monkeypatch.setattr(sweep_plots, "_grid", grid)
+    written = sweep_plots.plot_sweep(tmp_path, "t", statuses, {"mass": [1.0, 1.1, 0.9, 1.2]}, metrics)
+    assert [p.name for p in written] == ["histograms.png", "vs_mass.png"]
+    assert titles[0] == "t: 4 runs, 3 not ok (red); 2 not shown (no metrics: 1 error, 1 invalid)"
+    assert titles[1].endswith("(red x: not ok); 2 not shown (no metrics: 1 error, 1 invalid)")
+
+
 def test_toml_writer_round_trips_a_scenario() -> None:
     """The replay files' writer: every table, array of tables, float (inf included) and
     string of a scenario read back equal."""
@@ -295,7 +345,75 @@ _UNIFORM = '[[parameters]]\nkey = "model_error.overrides.mass.mass_kg"\ndistribu
 @pytest.mark.parametrize(
     ("text", "fragment"),
     [
-        (SMALL.replace("runs = 4", "runz = 4"), "runz: unknown key; expected one of:"),
+        (
+            SMALL.replace("runs = 4", "runz = 4"),
+            "runz: unknown key; expected one of: description, name, parameters, runs, scenario, seed, set\n",
+        ),
+        (
+            'source = "x.toml"\n' + SMALL,
+            "source: unknown key; expected one of: description, name, parameters,",
+        ),
+        (SMALL.replace("runs = 4", "runs = -3"), "runs: expected an integer >= 1 and <= 10000000, got -3\n"),
+        (SMALL.replace("seed = 7", "seed = -1"), "seed: expected an integer >= 0, got -1\n"),
+        (SMALL.replace("low = 0.8", "low = -inf"), "parameters[0].low: expected a finite number, got -inf\n"),
+        (
+            SMALL.replace("mean = 0.105", "mean = nan"),
+            "parameters[1].mean: expected a finite number, got nan\n",
+        ),
+        (
+            _parameters(
+                '[[parameters]]\nkey = "simulation.aero"\ndistribution = "choice"\n'
+                'values = ["hover", "none"]\nweights = [1.0, inf]\n'
+            ),
+            "parameters[0].weights[1]: expected a finite number >= 0, got inf\n",
+        ),
+        (
+            _parameters(
+                '[[parameters]]\nkey = "controller.position.tilt_limit_deg"\ndistribution = "grid"\n'
+                "low = 10.0\nhigh = 20.0\ncount = 1\n",
+                runs=4,
+            ),
+            "parameters[0].count: expected an integer >= 2 and <= 100000, got 1\n",
+        ),
+        (
+            SMALL.replace("seed = 7", 'seed = 7\nname = "../../escaped"'),
+            "name: '../../escaped': expected letters, digits, '_', '.' and '-' only, without '..'",
+        ),
+        (SMALL.replace("seed = 7", 'seed = 7\nname = "a..b"'), "name: 'a..b': expected letters, digits,"),
+        (
+            SMALL.replace('scenario = "fig4_hover"', 'scenario = "missing.toml"'),
+            "scenario: {folder}/missing.toml: no such file\n",
+        ),
+        # Every choice value, both bounds, a normal's mean +- 3 std are tried at load (finding 4).
+        (
+            _parameters(
+                '[[parameters]]\nkey = "simulation.aero"\ndistribution = "choice"\n'
+                'values = ["hover", "ful"]\n'
+            ),
+            "parameters[0].values[1]: simulation.aero: expected one of 'hover', 'full', 'none', got 'ful' "
+            "(with values[1] = 'ful')\n",
+        ),
+        (
+            _parameters(
+                '[[parameters]]\nkey = "controller.position.tilt_limit_deg"\ndistribution = "uniform"\n'
+                "low = 10.0\nhigh = 100.0\n"
+            ),
+            "parameters[0].high: controller.position.tilt_limit_deg: expected a number > 0 and < 90, "
+            "got 100.0 (with high = 100.0)\n",
+        ),
+        (
+            _parameters(
+                '[[parameters]]\nkey = "controller.position.tilt_limit_deg"\ndistribution = "grid"\n'
+                "values = [20.0, 30.0, 95.0]\n",
+                runs=3,
+            ),
+            "parameters[0].values[2]: controller.position.tilt_limit_deg: expected a number > 0 and < 90",
+        ),
+        (
+            # 0.35 - 3 x 0.15 = -0.1 kg: refused, though the mean is fine.
+            _parameters(_UNIFORM.replace("uniform", "normal") + "mean = 0.35\nstd = 0.15\n"),
+            "parameters[0].std: model_error.overrides.mass.mass_kg: expected a number > 0, got -0.09999",
+        ),
         (SMALL.replace("runs = 4\n", ""), "runs: missing; expected an integer"),
         (SMALL.replace('"normal"', '"gaussian"'), "parameters[1].distribution: expected one of 'uniform'"),
         (SMALL.replace("high = 1.2", "high = 0.7"), "parameters[0].high: expected a number > low = 0.8"),
@@ -307,7 +425,7 @@ _UNIFORM = '[[parameters]]\nkey = "model_error.overrides.mass.mass_kg"\ndistribu
         ),
         (
             SMALL.replace("model_error.overrides.propeller", "simulation.propeller"),
-            "simulation.propeller: unknown key",
+            "parameters[1].key: simulation.propeller: unknown key",
         ),
         (
             SMALL.replace("duration_s = 2.0", "duration_s = -1.0"),
@@ -351,7 +469,13 @@ _UNIFORM = '[[parameters]]\nkey = "model_error.overrides.mass.mass_kg"\ndistribu
         ),
         (
             _parameters(_UNIFORM + "low = -0.2\nhigh = 0.1\n"),
-            "mass.mass_kg: expected a number > 0, got -0.05 (with the distribution's centre, -0.05)",
+            "parameters[0].low: model_error.overrides.mass.mass_kg: expected a number > 0, got -0.2 "
+            "(with low = -0.2)\n",
+        ),
+        (
+            _parameters(_UNIFORM + "low = -0.2\nhigh = -0.1\n"),
+            "parameters[0].key: model_error.overrides.mass.mass_kg: expected a number > 0, got -0.2 "
+            "(with low = -0.2; refused at every value tried)\n",
         ),
     ],
 )
@@ -363,7 +487,7 @@ def test_a_bad_sweep_file_is_one_line_naming_the_file_and_key(
     err = capsys.readouterr().err
     assert err.count("\n") == 1, err
     assert err.startswith(f"tailsitter: {path}"), err
-    assert fragment in err, err
+    assert fragment.format(folder=tmp_path) in err, err
     assert "Traceback" not in err
     assert not (tmp_path / "out").exists()  # refused before anything is made
 
@@ -374,6 +498,21 @@ def test_errors_point_at_the_line(tmp_path: Path, capsys: pytest.CaptureFixture[
     line = next(i for i, t in enumerate(text.splitlines(), start=1) if t == "high = 0.7")
     assert main(["sweep", str(path)]) == 2
     assert capsys.readouterr().err.startswith(f"tailsitter: {path}:{line}: parameters[0].high:")
+
+
+def test_a_sweeps_name_is_a_folder_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The name names runs/<name>-<time>: a file stem with a space is refused (saying it is the
+    stem); whatever name the output folder is made from stays inside runs/."""
+    path = _file(tmp_path, SMALL, "my sweep.toml")
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.startswith(
+        f"tailsitter: {path}: name: 'my sweep' (the file's stem, the default: set name): expected letters,"
+    )
+    for name in ("../../x", "..", "a/b", "/etc", ".hidden"):
+        out = _default_out(name)
+        assert out.parent == Path("runs"), out
+        assert ".." not in out.name, out
+        assert not out.name.startswith("."), out
 
 
 @pytest.mark.parametrize(
@@ -387,6 +526,14 @@ def test_errors_point_at_the_line(tmp_path: Path, capsys: pytest.CaptureFixture[
         (["sweep", "hover_robustness", "--threads", "0"], "--threads: 0: expected 1 or more"),
         (["sweep", "hover_robustness", "--address", "x:1"], "--address: a Ray cluster's address"),
         (["sweep", "hover_robustness", "--resume"], "--resume: expected --out DIR"),
+        (
+            ["sweep", "hover_robustness", "--backend", "ray", "--workers", "2"],
+            "tailsitter: --workers: a local backend's setting: expected without --backend ray",
+        ),
+        (
+            ["sweep", "hover_robustness", "--backend", "ray", "--threads", "1"],
+            "tailsitter: --threads: a local backend's setting: expected without --backend ray",
+        ),
     ],
 )
 def test_bad_command_lines(capsys: pytest.CaptureFixture[str], args: list[str], fragment: str) -> None:
@@ -473,7 +620,10 @@ def test_the_command_on_two_processes_gives_the_same_rows(
     assert main(["sweep", sweep.spec.source, "--out", str(out), "--workers", "2", "--no-plot"]) == 0
     assert _same_rows(pq.read_table(out / "runs.parquet").to_pylist(), rows)
     printed = capsys.readouterr().out
-    assert printed.startswith("sweep: 4 of 4 runs of fig4_hover, 4 ok (100.0%, 95% CI 51.0%-100.0%, Wilson);")
+    assert printed.startswith(
+        "sweep: 4 of 4 runs of fig4_hover; 4 ok of 4 flown (100.0%, 95% CI 51.0%-100.0%, Wilson); "
+        "0 invalid, 0 error (not flights: outside the rate);"
+    )
     assert f"results in {out}" in printed
     assert not (out / "plots").exists()
 
@@ -535,10 +685,17 @@ def test_an_interrupted_sweep_resumes_with_only_the_missing_runs(
 
 
 def test_resume_refuses_another_sweeps_folder(small: tuple[Sweep, list[Row], Path], tmp_path: Path) -> None:
+    """Another master seed: refused, saying that the sweep's parameters differ (and nothing
+    else: the base scenario, vehicle and version are the same)."""
     _, _, out = small
     other = _sweep(tmp_path, SMALL.replace("seed = 7", "seed = 8"))
-    with pytest.raises(InputError, match="holds another sweep"):
+    with pytest.raises(InputError) as refused:
         run_sweep(other, out, LocalBackend(1), resume=True)
+    assert str(refused.value).endswith(
+        "holds another sweep ('sweep' from '"
+        + str(out.parent / "sweep.toml")
+        + "'): another seed, other parameters or other nominal values: expected the same sweep to resume"
+    )
     with pytest.raises(InputError, match=r"is not empty \(.*\): expected a new folder, or --resume"):
         run_sweep(other, out, LocalBackend(1))
 
@@ -563,7 +720,9 @@ def test_a_run_that_raises_is_a_row_and_the_others_are_flown(
     error = result.rows[1]
     assert error["status"] == "error"
     assert error["message"] == "RuntimeError: the physics blew up"
-    assert "tracking.position_error_m.rms" not in error  # it has no metrics: NaN in the table
+    assert set(error) == _ERROR_ROW_KEYS  # it has no metrics: NaN in the table
+    assert result.report["failures"] is None  # no --keep-failures: no failures/ folder to name
+    assert not (tmp_path / "out" / "failures").exists()
     assert math.isnan(
         pq.read_table(tmp_path / "out" / "runs.parquet").to_pylist()[1]["tracking.position_error_m.rms"]
     )
@@ -576,8 +735,11 @@ def test_a_run_that_raises_is_a_row_and_the_others_are_flown(
         assert len(outcomes[i].metrics) == len(rows[i]) - 7  # run, seed, status, message, wall, 2 samples
 
 
+# The run's columns without a metric: what an invalid or error row holds (SMALL's two samples).
+_ERROR_ROW_KEYS = {"run", "seed", "status", "message", "wall_time_s", "mass_scale", CT}
+
 FAILING = """
-description = "1 s from 20 m up, at rest or spinning at 150 rad/s about each axis; a refused mass"
+description = "1 s from 20 m up, at rest or spinning at 150 rad/s; a heavy vehicle with a weak propeller"
 scenario = "fig4_hover"
 runs = 8
 seed = 1
@@ -596,15 +758,26 @@ relative = "offset"
 
 [[parameters]]
 key = "model_error.overrides.mass.mass_kg"
-distribution = "choice"
-values = [0.35, -1.0]
+distribution = "grid"
+values = [0.35, 0.6]
+
+[[parameters]]
+key = "model_error.overrides.propeller.thrust_coefficient"
+distribution = "grid"
+values = [0.105, 0.09]
 """
+# Eq. 1 at 10,000 rpm (models/pogo.toml): T = CT rho n^2 D^4 = CT x 1.225 x (166.67 /s)^2 x
+# 0.2032^4 m^4 = CT x 58.0 N: 6.09 N at 0.105 lifts 0.6 kg (5.89 N) and 5.22 N at 0.09 lifts
+# 0.35 kg, but 5.22 N does not lift 0.6 kg: each value loads, the pair is refused (invalid).
+HEAVY_KG, WEAK_CT = 0.6, 0.09
 
 
 def test_failures_are_rows_and_keep_failures_replays_them(tmp_path: Path) -> None:
     """Spinning at 150 rad/s (past the monitor's 100) it has diverged at t = 0 (a failed row);
-    a negative mass is refused (an invalid row naming the key). --keep-failures leaves each
-    failed run's scenario, which `tailsitter run` flies to the same end, bit for bit."""
+    the heavy vehicle on the weak propeller is refused (an invalid row naming the key, both
+    spins). The rate is over the 6 runs flown, not the 8: 3 ok of 6, the 2 invalid apart.
+    --keep-failures leaves each failed run's scenario, which `tailsitter run` flies to the
+    same end, bit for bit."""
     sweep = _sweep(tmp_path, FAILING)
     out = tmp_path / "out"
     result = run_sweep(sweep, out, LocalBackend(1), keep_failures=True, stream=_quiet(), plot=False)
@@ -612,18 +785,29 @@ def test_failures_are_rows_and_keep_failures_replays_them(tmp_path: Path) -> Non
     for r in result.rows:
         by_status.setdefault(r["status"], []).append(r)
     invalid = by_status.pop("invalid")
-    assert all(r["model_error.overrides.mass.mass_kg"] == -1.0 for r in invalid)
-    assert all("mass.mass_kg: expected a number > 0" in r["message"] for r in invalid)
+    assert [(r["model_error.overrides.mass.mass_kg"], r[CT]) for r in invalid] == [(HEAVY_KG, WEAK_CT)] * 2
+    assert all("propeller.max_speed_rpm: maximum thrust 5.22 N cannot lift" in r["message"] for r in invalid)
     ok = by_status.pop("ok")
-    assert ok
+    assert len(ok) == 3
     assert all(r["spin_rad_s"] == 0.0 for r in ok)
     failed = by_status.pop("diverged")
     assert not by_status
+    assert len(failed) == 3
     assert all(r["spin_rad_s"] == 150.0 for r in failed)
     assert all("body rate 150 rad/s exceeds 100 rad/s at t = 0.00 s" in r["message"] for r in failed)
     report = json.loads((out / "sweep.json").read_text())
-    assert report["success"]["ok"] == len(ok)
-    assert report["success"]["runs"] == 8
+    assert report["success"]["ok"] == 3
+    assert report["success"]["flown"] == 6
+    assert report["success"]["rate"] == 0.5
+    assert report["success"]["ci95"] == pytest.approx(list(wilson_interval(3, 6)))
+    assert (report["success"]["invalid"], report["success"]["error"]) == (2, 0)
+    assert report["status_counts"] == {"diverged": 3, "invalid": 2, "ok": 3}
+    assert report["failures"] == "failures"
+    low, high = wilson_interval(3, 6)
+    assert summary_line(sweep, result).startswith(
+        f"sweep: 8 of 8 runs of fig4_hover; 3 ok of 6 flown (50.0%, 95% CI {low:.1%}-{high:.1%}, Wilson), "
+        "3 diverged; 2 invalid, 0 error (not flights: outside the rate);"
+    )
     crashed = failed[0]
     replay = failure_folder(out, crashed["run"]) / "scenario.toml"
     flown = run(load_scenario(replay), None)
@@ -643,3 +827,155 @@ def test_progress_lines_when_not_a_terminal(small: tuple[Sweep, list[Row], Path]
     assert lines[-1].startswith("sweep: 4/4 runs (100%), 0 failed,")
     assert len(lines) == 4  # 1/4 to 4/4: each a new tenth
     assert "\r" not in stream.getvalue()
+
+
+# --- error rows, dead workers ----------------------------------------------------------------
+
+# SMALL's three first runs, 0.5 s each on the Python callbacks: the batch then steps its copies
+# one after the other, its safety monitor (batch._record) called at every tick of each.
+MIDFLIGHT = SMALL.replace("runs = 4", "runs = 3").replace(
+    "duration_s = 2.0", 'duration_s = 0.5\nsimulation.backend = "python"'
+)
+FAULT_TICK = 20  # of 100 Hz (fig4_hover's control rate): 0.2 s into the flight
+
+
+def test_a_copy_that_raises_mid_flight_is_an_error_row_like_any_other(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Run 1's copy raising at tick 20 inside the batch (run_batch catches it per copy): its
+    row is an error row of the same shape as one that raised while built (one line, no
+    metrics), its partial summary kept for --keep-failures (0.2 s flown); runs 0 and 2, its
+    batch mates, are the rows of the sweep without the fault; run 1 flown alone, the same."""
+    sweep = _sweep(tmp_path, MIDFLIGHT)
+    clean = run_sweep(sweep, tmp_path / "clean", LocalBackend(1), stream=_quiet(), plot=False).rows
+    bad_seed = job(sweep, 1).seed
+    real = batch._record
+
+    def faulty(copy: Any, tick: int) -> None:
+        if copy.scenario.simulation.seed == bad_seed and tick == FAULT_TICK:
+            raise RuntimeError("the log\n    overflowed")
+        real(copy, tick)
+
+    monkeypatch.setattr(batch, "_record", faulty)
+    out = tmp_path / "out"
+    result = run_sweep(sweep, out, LocalBackend(1), keep_failures=True, stream=_quiet(), plot=False)
+    error = result.rows[1]
+    assert error["status"] == "error"
+    assert error["message"] == "RuntimeError: the log overflowed"
+    assert set(error) == _ERROR_ROW_KEYS
+    assert _same_rows([result.rows[0], result.rows[2]], [clean[0], clean[2]])
+    assert set(clean[1]) > _ERROR_ROW_KEYS  # a flight's row has metrics
+    partial = json.loads((failure_folder(out, 1) / "summary.json").read_text())
+    assert partial["status"] == "error"
+    assert partial["simulated_time_s"] == pytest.approx(FAULT_TICK / 100.0)
+    alone = sweep_work.run_one(sweep.base, job(sweep, 1))
+    assert (alone.status, alone.message, dict(alone.metrics)) == ("error", error["message"], {})
+    assert json.loads((out / "sweep.json").read_text())["success"]["error"] == 1
+
+
+def _faulty_chunk(base: Scenario, jobs: Sequence[Job], threads: int) -> list[Outcome]:
+    """A unit of work whose worker dies on any chunk holding run 3 and that raises on any
+    holding run 6 (module level: the spawned workers import it by name)."""
+    indices = {j.index for j in jobs}
+    if 3 in indices:
+        os._exit(3)
+    if 6 in indices:
+        raise RuntimeError("a fault\nof the chunk")
+    return sweep_work.run_chunk(base, jobs, threads)
+
+
+def test_a_run_that_kills_its_worker_twice_is_an_error_row(tmp_path: Path) -> None:
+    """Ten runs in chunks of two on two processes. The worker flying (2, 3) dies: 2 and 3 are
+    flown one per task, 2 is its row, 3 kills its worker again and is an error row saying so.
+    The chunk (6, 7) raises as a whole: 7 alone is its row, 6 alone raises again: an error row
+    with the exception. Nothing is lost, every other row is the in-process sweep's, and
+    --resume has nothing left to fly (a run that kills its worker is not lost again)."""
+    text = SMALL.replace("runs = 4", "runs = 10")
+    sweep = _sweep(tmp_path, text)
+    reference = run_sweep(sweep, tmp_path / "ref", LocalBackend(1), stream=_quiet(), plot=False).rows
+    jobs = [job(sweep, i) for i in range(10)]
+    assert [[j.index for j in c] for c in sweep_work.chunked(jobs, 2)][1] == [2, 3]
+    out = tmp_path / "out"
+    result = run_sweep(sweep, out, LocalBackend(2, fly=_faulty_chunk), stream=_quiet(), plot=False)
+    assert result.lost == 0
+    assert result.complete
+    assert result.rows[3]["status"] == "error"
+    assert result.rows[3]["message"] == (
+        "worker died: exit code 3, flying this run alone after its chunk failed too (not flown again)"
+    )
+    assert (result.rows[6]["status"], result.rows[6]["message"]) == (
+        "error",
+        "RuntimeError: a fault of the chunk",
+    )
+    assert set(result.rows[3]) == set(result.rows[6]) == _ERROR_ROW_KEYS
+    others = [i for i in range(10) if i not in (3, 6)]
+    assert _same_rows([result.rows[i] for i in others], [reference[i] for i in others])
+    counting = _Counting()
+    assert run_sweep(sweep, out, counting, resume=True, stream=_quiet(), plot=False).flown == 0
+    assert counting.flown == []
+
+
+# --- resume --------------------------------------------------------------------------------
+
+
+def test_resume_extends_a_renamed_sweep_with_only_the_new_runs(
+    small: tuple[Sweep, list[Row], Path], tmp_path: Path
+) -> None:
+    """Two runs of SMALL in first.toml; the same sweep as second.toml (another name, another
+    description) with four runs resumes: it flies runs 2 and 3 only, and the four rows are
+    the four-run sweep's. A file of three runs then cannot resume the folder of four."""
+    _, rows, _ = small
+    first = _sweep(tmp_path, SMALL.replace("runs = 4", "runs = 2"), "first.toml")
+    out = tmp_path / "out"
+    run_sweep(first, out, LocalBackend(1), stream=_quiet(), plot=False)
+    renamed = SMALL.replace("four short", "the same short")
+    second = _sweep(tmp_path, renamed, "second.toml")
+    assert second.name != first.name
+    assert second.fingerprint == first.fingerprint
+    counting = _Counting()
+    result = run_sweep(second, out, counting, resume=True, stream=_quiet(), plot=False)
+    assert counting.flown == [2, 3]
+    assert result.complete
+    assert _same_rows(result.rows, rows)
+    assert json.loads((out / "sweep.json").read_text())["runs"] == 4
+    fewer = _sweep(tmp_path, SMALL.replace("runs = 4", "runs = 3"), "third.toml")
+    with pytest.raises(InputError, match=r"holds a sweep of 4 runs .*: expected runs >= 4 .*got 3$"):
+        run_sweep(fewer, out, LocalBackend(1), resume=True)
+
+
+def test_resume_refuses_a_folder_flown_on_another_vehicle(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The base scenario flies a copy of models/pogo.toml given by path: one run flown, then
+    the file's torque coefficient edited (no swept key's nominal: the vehicle alone differs).
+    The scenario's table is the same (the same path), yet resume is refused, saying the
+    vehicle's parameters differ; another tailsitter version is refused too, saying so."""
+    vehicle = tmp_path / "vehicle.toml"
+    pogo = (Path(__file__).parent.parent / "models" / "pogo.toml").read_text(encoding="utf-8")
+    assert "torque_coefficient = 0.0072" in pogo
+    vehicle.write_text(pogo, encoding="utf-8")
+    text = SMALL.replace("runs = 4", "runs = 1").replace(
+        "duration_s = 2.0", f'duration_s = 0.5\nvehicle.model = "{vehicle}"'
+    )
+    sweep = _sweep(tmp_path, text)
+    out = tmp_path / "out"
+    run_sweep(sweep, out, LocalBackend(1), stream=_quiet(), plot=False)
+    vehicle.write_text(
+        pogo.replace("torque_coefficient = 0.0072", "torque_coefficient = 0.0080"), encoding="utf-8"
+    )
+    edited = _sweep(tmp_path, text)
+    assert schema.as_table(edited.base) == schema.as_table(sweep.base)  # what the old hash covered
+    with pytest.raises(InputError) as refused:
+        run_sweep(edited, out, LocalBackend(1), resume=True)
+    assert str(refused.value).endswith(
+        "): other vehicle parameters (its file, models/pogo.toml or the overrides): "
+        "expected the same sweep to resume"
+    )
+    vehicle.write_text(pogo, encoding="utf-8")
+    monkeypatch.setattr("tailsitter.sweep.spec.tailsitter_version", lambda: "99.0")
+    newer = _sweep(tmp_path, text)
+    with pytest.raises(InputError) as refused:
+        run_sweep(newer, out, LocalBackend(1), resume=True)
+    assert f"): another tailsitter ({sweep.fingerprint_parts['version']} there, 99.0 here):" in str(
+        refused.value
+    )

@@ -4,9 +4,12 @@ are missing on a backend, writes the results as they arrive and summarises them.
 The folder (``--out``) is the sweep's own, as a run's is (:class:`RunFolder`: locked, so a
 second sweep into it is refused). It holds:
 
-- ``sweep.json``: the sweep (file, base scenario, parameters, seed, fingerprint), how far it
-  got, the success rate with its 95 % Wilson interval, and the 5th, 50th and 95th
-  percentiles of every metric over the runs that ended ok;
+- ``sweep.json``: the sweep (file, base scenario, parameters, seed, fingerprint and its
+  parts), how far it got, the count of each status, the success rate with its 95 % Wilson
+  interval over the runs flown (``ok`` of ``ok``, ``crashed`` and ``diverged``: ``invalid``
+  and ``error`` runs are no flights, counted apart under ``success.invalid`` and
+  ``success.error``), and the 5th, 50th and 95th percentiles of every metric over the runs
+  that ended ok; ``failures`` names the folder below only where there is one;
 - ``runs.parquet`` and ``runs.csv``: one row per run flown (:mod:`tailsitter.sweep.results`);
 - ``plots/``: the histograms and each metric against each parameter (:mod:`.plots`);
 - ``failures/run-<index>/`` with ``--keep-failures``: each failed run's scenario, to replay.
@@ -16,6 +19,11 @@ The table and ``sweep.json`` are rewritten (each atomically) as chunks finish, a
 A Ctrl-C or SIGTERM stops the flying; the files are then written (a second signal waits for
 them) and ``resume=True`` later flies only the runs missing from the table, with the same
 rows as an uninterrupted sweep (each run's values and seed depend on its index only).
+
+``resume`` needs the same fingerprint (:mod:`tailsitter.sweep.spec`: what determines each
+run, not the number of runs nor the file's name): a sweep file renamed resumes, and one whose
+``runs`` grew flies the new indices only; fewer runs than the folder holds is refused, as is
+any other fingerprint, the refusal saying which part differs.
 """
 
 from __future__ import annotations
@@ -61,7 +69,8 @@ WRITE_EVERY_S = 2.0
 @dataclasses.dataclass
 class SweepResult:
     """How a sweep ended: its folder, every row it holds (earlier ones included), how many
-    runs this call flew, how many were lost to dead workers, whether a signal stopped it, and
+    runs this call flew, how many the backend made no row of (0 for the built-in backends: a
+    run that kills its worker twice is an error row), whether a signal stopped it, and
     what ``sweep.json`` says."""
 
     out: Path
@@ -119,15 +128,40 @@ def _check_folder(sweep: Sweep, out: Path, resume: bool) -> None:
     try:
         earlier = json.loads(report.read_text(encoding="utf-8"))
         fingerprint = earlier["fingerprint"]
+        runs = int(earlier["runs"])
     except (OSError, ValueError, KeyError, TypeError) as error:
         raise InputError(str(report), None, f"cannot read it to resume ({error})") from None
+    what = f"{earlier.get('sweep')!r} from {earlier.get('source')!r}"
     if fingerprint != sweep.fingerprint:
+        raise InputError(
+            "--resume", None, f"{str(out)!r} holds another sweep ({what}): {_differs(earlier, sweep)}"
+        )
+    if sweep.spec.runs < runs:
         raise InputError(
             "--resume",
             None,
-            f"{str(out)!r} holds another sweep ({earlier.get('sweep')!r} from {earlier.get('source')!r}): "
-            "expected the same sweep file and base scenario",
+            f"{str(out)!r} holds a sweep of {runs} runs ({what}): expected runs >= {runs} "
+            f"(more runs fly the new indices only), got {sweep.spec.runs}",
         )
+
+
+_PARTS = {
+    "sweep parameters": "another seed, other parameters or other nominal values",
+    "base scenario": "another base scenario (its file or [set])",
+    "vehicle": "other vehicle parameters (its file, models/pogo.toml or the overrides)",
+}
+
+
+def _differs(earlier: dict[str, Any], sweep: Sweep) -> str:
+    """What differs between the folder's sweep and this one, by fingerprint part."""
+    theirs = earlier.get("fingerprint_parts")
+    if not isinstance(theirs, dict):
+        return "its sweep.json has no fingerprint parts (an older tailsitter): expected the same sweep"
+    ours = sweep.fingerprint_parts
+    differ = [text for part, text in _PARTS.items() if theirs.get(part) != ours.get(part)]
+    if theirs.get("version") != ours.get("version"):
+        differ.append(f"another tailsitter ({theirs.get('version')} there, {ours.get('version')} here)")
+    return f"{'; '.join(differ) or 'another fingerprint'}: expected the same sweep to resume"
 
 
 def _run_in(
@@ -151,7 +185,7 @@ def _run_in(
 
     def write(final: bool) -> dict[str, Any]:
         nonlocal written
-        report = _report(sweep, backend, list(rows.values()), lost, time.monotonic() - started, final)
+        report = _report(sweep, out, backend, list(rows.values()), lost, time.monotonic() - started, final)
         if rows:
             write_tables(out, list(rows.values()), parameters)
             report["files"] = [PARQUET, CSV, REPORT]
@@ -213,7 +247,7 @@ def _plots(sweep: Sweep, out: Path, rows: list[Row], parameters: list[str]) -> l
 
 
 def _report(
-    sweep: Sweep, backend: Backend, rows: list[Row], lost: int, wall_s: float, final: bool
+    sweep: Sweep, out: Path, backend: Backend, rows: list[Row], lost: int, wall_s: float, final: bool
 ) -> dict[str, Any]:
     """What ``sweep.json`` says (see the module docstring)."""
     spec = sweep.spec
@@ -238,6 +272,7 @@ def _report(
         "runs": spec.runs,
         "seed": spec.seed,
         "fingerprint": sweep.fingerprint,
+        "fingerprint_parts": dict(sweep.fingerprint_parts),
         "state": state,
         "completed": len(rows),
         "lost": lost,
@@ -249,7 +284,7 @@ def _report(
         "metrics": stats.percentiles(metric_columns(ok_rows, parameters)),
         "set": schema.as_table(spec.set),
         "parameters": [schema.as_table(p, omit_none=True) for p in spec.parameters],
-        "failures": FAILURES if any(s != "ok" for s in statuses) else None,
+        "failures": FAILURES if (out / FAILURES).is_dir() else None,  # --keep-failures wrote some
         "files": [REPORT],
     }
 
@@ -291,3 +326,35 @@ def _signals_wait() -> Iterator[Callable[[], bool]]:
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
+
+
+def summary_line(sweep: Sweep, result: SweepResult) -> str:
+    """The sweep's one line (``tailsitter sweep`` prints it): how many runs; the success rate
+    over the runs flown (ok, crashed, diverged) with its interval and the crashed and diverged
+    counts; the invalid and error runs apart (no flights: outside the rate); the headline
+    metric's percentiles over the ok runs."""
+    report = result.report
+    success = report["success"]
+    rate = ""
+    if success["flown"]:
+        low, high = success["ci95"]
+        rate = f" ({success['rate']:.1%}, 95% CI {low:.1%}-{high:.1%}, Wilson)"
+    counts = report["status_counts"]
+    failed = "".join(f", {counts[s]} {s}" for s in ("crashed", "diverged") if counts.get(s))
+    apart = f"{success['invalid']} invalid, {success['error']} error (not flights: outside the rate)"
+    metric = ""
+    for key, label in (
+        ("tracking.position_error_m.rms", "position error rms"),
+        ("tracking.x_error_m.max", "path error max |x|"),
+        ("tracking.attitude_error_deg.settled_s", "attitude within 5 deg at"),
+    ):
+        p = report["metrics"].get(key)
+        if p and p["n"]:
+            unit = key.rsplit(".", 2)[-2].rsplit("_", 1)[-1] if not key.endswith("_s") else "s"
+            metric = f"; {label} p50 {p['p50']:.3g} {unit} (p5 {p['p5']:.3g}, p95 {p['p95']:.3g})"
+            break
+    return (
+        f"{sweep.name}: {report['completed']} of {report['runs']} runs of {sweep.base.name}; "
+        f"{success['ok']} ok of {success['flown']} flown{rate}{failed}; {apart}{metric}; "
+        f"{result.flown} done now; results in {result.out}"
+    )

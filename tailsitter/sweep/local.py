@@ -1,6 +1,6 @@
-"""The local backend: chunks flown in this process (``workers = 1``) or on a pool of worker
-processes (``workers > 1``), each chunk one :func:`~tailsitter.sweep.work.run_chunk`, a
-batch on ``threads`` stepping threads.
+"""The local backend: chunks flown in this process (``workers = 1``) or on worker processes
+(``workers > 1``), each chunk one :func:`~tailsitter.sweep.work.run_chunk`, a batch on
+``threads`` stepping threads.
 
 Two ways to use two cores, both offered: the batch's threads (the compiled hover loop steps
 its copies without the GIL; other flights step only their physics in parallel, their Python
@@ -11,42 +11,47 @@ hover_robustness (200 runs of 45 s): 53 s on one thread, 28 s on two threads in 
 about 27 s on two processes. Workers are
 started with ``spawn``: a fresh interpreter, no threads or MuJoCo callbacks inherited.
 
-Workers ignore Ctrl-C: the sweep's process takes it, stops handing out chunks and ends its
-workers (the runs they were flying are flown again by ``--resume``). A worker that dies (the
-interpreter itself killed, which no Python exception does) breaks the pool: the runs not yet
-flown are counted as lost, never made up as rows, and ``--resume`` flies them.
+Each worker is handed one task at a time over its own pipe, so the sweep's process knows
+which runs a worker that dies (the interpreter itself killed, which no Python exception does)
+was flying: only those. Its chunk's runs are then flown one per task on the other or a fresh
+worker, and a run that kills its worker again on its own is an ``error`` row
+(:func:`~tailsitter.sweep.work.after_failure`); the other workers go on meanwhile.
+
+Workers ignore Ctrl-C: the sweep's process takes it, stops handing out tasks and ends its
+workers (the runs they were flying are flown again by ``--resume``).
 """
 
 from __future__ import annotations
 
-import concurrent.futures
+import collections
+import contextlib
+import dataclasses
 import multiprocessing
 import signal
 from collections.abc import Callable, Sequence
-from concurrent.futures.process import BrokenProcessPool
+from multiprocessing.connection import Connection, wait
+from multiprocessing.process import BaseProcess
 
 from tailsitter.scenario import Scenario
 from tailsitter.sweep.sampling import Job
-from tailsitter.sweep.work import Outcome, chunked, run_chunk
+from tailsitter.sweep.work import Fly, Outcome, Task, after_failure, chunked, death, one_line, run_chunk
 
-
-def _ignore_interrupts() -> None:
-    """A worker's initializer: Ctrl-C reaches the whole terminal's process group; the sweep's
-    process handles it for all of them."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+STOP_TIMEOUT_S = 5.0  # for an idle worker to exit when told to, before it is terminated
 
 
 class LocalBackend:
     """Chunks on this machine: in this process, or on ``workers`` processes; each chunk a
-    batch stepped on ``threads`` threads."""
+    batch stepped on ``threads`` threads. ``fly`` is the unit of work (a picklable
+    module-level function; :func:`run_chunk`, tests hand it a faulty one)."""
 
     name = "local"
 
-    def __init__(self, workers: int = 1, threads: int = 1):
+    def __init__(self, workers: int = 1, threads: int = 1, fly: Fly = run_chunk):
         if workers < 1 or threads < 1:
             raise ValueError(f"workers and threads must be >= 1, got {workers} and {threads}")
         self.workers = workers
         self.threads = threads
+        self.fly = fly
 
     def __enter__(self) -> LocalBackend:
         return self
@@ -58,46 +63,147 @@ class LocalBackend:
         chunks = chunked(jobs, self.workers)
         if self.workers == 1 or len(chunks) <= 1:
             for chunk in chunks:
-                deliver(run_chunk(base, chunk, self.threads))
+                deliver(self.fly(base, chunk, self.threads))
             return 0
-        return self._pool(base, chunks, deliver)
+        _Pool(base, self.fly, self.threads, self.workers).run([Task(tuple(c)) for c in chunks], deliver)
+        return 0
 
-    def _pool(
-        self, base: Scenario, chunks: Sequence[Sequence[Job]], deliver: Callable[[list[Outcome]], None]
-    ) -> int:
-        workers = min(self.workers, len(chunks))
-        pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=workers,
-            mp_context=multiprocessing.get_context("spawn"),
-            initializer=_ignore_interrupts,
-        )
-        lost = 0
+
+def _serve(conn: Connection, base: Scenario, fly: Fly, threads: int) -> None:
+    """A worker's loop: a task's jobs in, ``("ok", outcomes)`` or ``("raised", message)`` out,
+    until ``None`` or the pipe closes."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the sweep's process handles Ctrl-C for all
+    while True:
         try:
-            futures = {
-                pool.submit(run_chunk, base, list(chunk), self.threads): len(chunk) for chunk in chunks
-            }
-            for future in concurrent.futures.as_completed(futures):
-                try:
-                    outcomes = future.result()
-                except BrokenProcessPool:  # a worker died: these runs are missing, not invented
-                    lost += futures[future]
-                    continue
-                deliver(outcomes)
+            jobs = conn.recv()
+        except EOFError:
+            return
+        if jobs is None:
+            return
+        try:
+            reply: tuple[str, object] = ("ok", fly(base, jobs, threads))
+        except Exception as error:  # the task as a whole raised (run_chunk makes a run's its row)
+            reply = ("raised", one_line(error))
+        conn.send(reply)
+
+
+@dataclasses.dataclass
+class _Worker:
+    process: BaseProcess
+    conn: Connection
+    task: Task | None = None
+
+
+class _Pool:
+    """Worker processes, one task each at a time (see the module docstring)."""
+
+    def __init__(self, base: Scenario, fly: Fly, threads: int, size: int):
+        self._context = multiprocessing.get_context("spawn")
+        self._args = (base, fly, threads)
+        self._size = size
+        self._workers: list[_Worker] = []
+
+    def _start(self) -> _Worker:
+        parent, child = self._context.Pipe()
+        process = self._context.Process(target=_serve, args=(child, *self._args), daemon=True)
+        process.start()
+        child.close()
+        worker = _Worker(process, parent)
+        self._workers.append(worker)
+        return worker
+
+    def run(self, tasks: Sequence[Task], deliver: Callable[[list[Outcome]], None]) -> None:
+        queue = collections.deque(tasks)
+        try:
+            while queue or any(w.task is not None for w in self._workers):
+                self._hand_out(queue)
+                busy = [w for w in self._workers if w.task is not None]
+                ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy]))
+                for worker in busy:
+                    if worker.conn in ready or worker.process.sentinel in ready:
+                        self._collect(worker, queue, deliver)
         except BaseException:
-            _stop(pool)
+            self._terminate()
             raise
-        pool.shutdown(wait=True)
-        return lost
+        self._stop()
+
+    def _hand_out(self, queue: collections.deque[Task]) -> None:
+        for worker in [w for w in self._workers if w.task is None]:
+            if not worker.process.is_alive():  # died idle (after its last reply): no run to blame
+                self._remove(worker)
+        while queue:
+            idle = next((w for w in self._workers if w.task is None), None)
+            if idle is None:
+                if len(self._workers) >= self._size:
+                    return
+                idle = self._start()
+            task = queue.popleft()
+            try:
+                idle.conn.send(list(task.jobs))
+            except OSError:  # it died before it got the task: the task is not its fault
+                queue.appendleft(task)
+                self._remove(idle)
+                continue
+            idle.task = task
+
+    def _collect(
+        self, worker: _Worker, queue: collections.deque[Task], deliver: Callable[[list[Outcome]], None]
+    ) -> None:
+        task = worker.task
+        assert task is not None
+        worker.task = None
+        reply: tuple[str, object] | None = None
+        try:
+            if worker.conn.poll():
+                reply = worker.conn.recv()
+        except (EOFError, OSError):
+            reply = None
+        if reply is None:  # the worker died flying the task
+            worker.process.join(STOP_TIMEOUT_S)
+            self._remove(worker)
+            tasks, rows = after_failure(task, death(_how(worker.process.exitcode)))
+        elif reply[0] == "raised":
+            tasks, rows = after_failure(task, str(reply[1]))
+        else:
+            outcomes = reply[1]
+            assert isinstance(outcomes, list)
+            tasks, rows = [], outcomes
+        queue.extendleft(reversed(tasks))  # the failed chunk's runs first: they were due
+        if rows:
+            deliver(rows)
+
+    def _remove(self, worker: _Worker) -> None:
+        worker.conn.close()
+        worker.process.join(STOP_TIMEOUT_S)
+        self._workers.remove(worker)
+
+    def _stop(self) -> None:
+        """Tell every worker to exit and wait for it; one that does not is terminated."""
+        for worker in self._workers:
+            with contextlib.suppress(OSError):  # already gone
+                worker.conn.send(None)
+        for worker in self._workers:
+            worker.process.join(STOP_TIMEOUT_S)
+        self._terminate()
+
+    def _terminate(self) -> None:
+        """End every worker now (a Ctrl-C: the runs they fly are flown again by --resume)."""
+        for worker in self._workers:
+            if worker.process.is_alive():
+                worker.process.terminate()
+        for worker in self._workers:
+            worker.process.join(STOP_TIMEOUT_S)
+            worker.conn.close()
+        self._workers.clear()
 
 
-def _stop(pool: concurrent.futures.ProcessPoolExecutor) -> None:
-    """End the pool now: queued chunks cancelled, running ones' workers terminated (the pool
-    would otherwise finish them before the interpreter exits)."""
-    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
-    if terminate is not None:
-        terminate()
-    else:
-        for process in list(getattr(pool, "_processes", {}).values()):
-            if process.is_alive():
-                process.terminate()
-    pool.shutdown(wait=True, cancel_futures=True)
+def _how(exitcode: int | None) -> str:
+    """How a worker process ended, from its exit code (negative: the signal that killed it)."""
+    if exitcode is None:
+        return "it stopped answering"
+    if exitcode < 0:
+        try:
+            return f"killed by {signal.Signals(-exitcode).name}"
+        except ValueError:
+            return f"killed by signal {-exitcode}"
+    return f"exit code {exitcode}"

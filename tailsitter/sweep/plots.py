@@ -1,6 +1,8 @@
 """A sweep's figures (matplotlib's object API with the Agg canvas, never pyplot: no global
 figure state): a histogram of each headline metric, and each headline metric against each
-swept parameter, the runs that did not end ok marked in red.
+swept parameter, the runs that did not end ok marked in red. Runs without metrics (``invalid``
+and ``error`` rows: no flight, or none worth measuring) cannot be drawn: every figure's title
+says how many were left out, and of which status (:func:`unplotted`).
 
 Headline metrics are the whole-run ones (the per-segment columns stay in the table: nine
 legs of fig4_hover times six errors would be 54 more panels), without ``physics_steps``
@@ -36,6 +38,26 @@ def _file_name(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_") or "parameter"
 
 
+def unplotted(statuses: Sequence[str], metrics: Mapping[str, Sequence[float]]) -> dict[str, int]:
+    """How many runs of each status have no finite value in any plotted metric (so appear in
+    no panel), by status."""
+    names = headline(list(metrics))
+    out: dict[str, int] = {}
+    for i, status in enumerate(statuses):
+        if not any(math.isfinite(float(metrics[n][i])) for n in names):
+            out[status] = out.get(status, 0) + 1
+    return dict(sorted(out.items()))
+
+
+def _left_out(counts: Mapping[str, int]) -> str:
+    """The title's note of the runs not drawn, e.g. ``; 3 not shown (no metrics: 2 invalid,
+    1 error)``; empty if every run is drawn."""
+    if not counts:
+        return ""
+    listed = ", ".join(f"{n} {s}" for s, n in counts.items())
+    return f"; {sum(counts.values())} not shown (no metrics: {listed})"
+
+
 def _grid(panels: int, title: str) -> tuple[Figure, Any]:
     rows = max(1, math.ceil(panels / COLUMNS))
     cols = min(COLUMNS, max(1, panels))
@@ -62,7 +84,8 @@ def plot_sweep(
     ok = np.array([s == "ok" for s in statuses])
     written = []
     failed_count = int(np.count_nonzero(~ok))
-    fig, grid = _grid(len(names), f"{title}: {len(statuses)} runs, {failed_count} not ok (red)")
+    note = _left_out(unplotted(statuses, metrics))
+    fig, grid = _grid(len(names), f"{title}: {len(statuses)} runs, {failed_count} not ok (red){note}")
     for i, name in enumerate(names):
         ax = fig.add_subplot(grid[i // COLUMNS, i % COLUMNS])
         values = np.asarray(metrics[name], dtype=np.float64)
@@ -85,7 +108,7 @@ def plot_sweep(
         fig.savefig(path, dpi=100, format="png")
     written.append(folder / "histograms.png")
     for parameter, column in samples.items():
-        fig, grid = _grid(len(names), f"{title}: each metric against {parameter} (red x: not ok)")
+        fig, grid = _grid(len(names), f"{title}: each metric against {parameter} (red x: not ok){note}")
         x, ticks = _positions(column)
         for i, name in enumerate(names):
             ax = fig.add_subplot(grid[i // COLUMNS, i % COLUMNS])

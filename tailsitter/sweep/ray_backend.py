@@ -1,9 +1,13 @@
 """The Ray backend: each chunk one Ray task (:func:`~tailsitter.sweep.work.run_chunk`, the
 local backend's unit of work), on a cluster at ``address`` or on a local Ray started here.
 
-Ray is the engine: it places the tasks on the cluster's CPUs (one each), queues what does
-not fit, and retries a task whose worker died (``max_retries``); this module only submits
-the chunks and hands each one's outcomes on as it finishes (``ray.wait``). Ray is imported
+Ray is the engine: it places the tasks on the cluster's CPUs (one each) and queues what does
+not fit; this module submits the chunks and hands each one's outcomes on as it finishes
+(``ray.wait``). A task is not retried by Ray: a chunk whose worker died (a ``RayError`` such
+as ``WorkerCrashedError``, ``NodeDiedError``, ``OutOfMemoryError``) or that raised as a whole
+(``RayTaskError``: the task's own Python exception, which is no dead worker) is flown again
+one run per task, and a run that fails so again alone is an ``error`` row
+(:func:`~tailsitter.sweep.work.after_failure`, as the local backend does). Ray is imported
 here and only when this backend runs, so the package works without it (the optional extra
 ``cluster``). Every node needs ``tailsitter`` installed (the same version), and any vehicle
 or scenario file given by path at the same path.
@@ -24,9 +28,8 @@ from typing import Any
 from tailsitter.errors import InputError
 from tailsitter.scenario import Scenario
 from tailsitter.sweep.sampling import Job
-from tailsitter.sweep.work import Outcome, chunked, run_chunk
+from tailsitter.sweep.work import Fly, Outcome, Task, after_failure, chunked, death, one_line, run_chunk
 
-TASK_RETRIES = 2  # a chunk whose worker process died is flown again this many times
 PROBE_TIMEOUT_S = 5.0  # for the cluster's port to answer
 
 
@@ -43,12 +46,14 @@ def _ray() -> Any:
 class RayBackend:
     """Chunks as Ray tasks, on the cluster at ``address`` (None: a running Ray in this
     process, else a local one started for the sweep). Entering connects (or starts) Ray;
-    leaving shuts down a Ray it started."""
+    leaving shuts down a Ray it started. ``fly`` is the unit of work (a picklable function;
+    :func:`run_chunk`, tests hand it a faulty one)."""
 
     name = "ray"
 
-    def __init__(self, address: str | None = None):
+    def __init__(self, address: str | None = None, fly: Fly = run_chunk):
         self.address = address
+        self.fly = fly
         self._started = False
 
     def __enter__(self) -> RayBackend:
@@ -77,27 +82,43 @@ class RayBackend:
         if not ray.is_initialized():
             raise RuntimeError("RayBackend.execute outside its with block")
         cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
-        task = ray.remote(num_cpus=1, max_retries=TASK_RETRIES)(run_chunk)
+        task = ray.remote(num_cpus=1, max_retries=0)(self.fly)
         shared = ray.put(base)  # one copy in the object store, not one per task
-        pending: dict[Any, int] = {}
+        pending: dict[Any, Task] = {}
+
+        def submit(work: Task) -> None:
+            pending[task.remote(shared, list(work.jobs), 1)] = work
+
         try:
-            pending = {task.remote(shared, chunk): len(chunk) for chunk in chunked(jobs, cpus)}
-            lost = 0
+            for chunk in chunked(jobs, cpus):
+                submit(Task(tuple(chunk)))
             while pending:
                 ready, _ = ray.wait(list(pending), num_returns=1)
                 for ref in ready:
-                    size = pending.pop(ref)
+                    work = pending.pop(ref)
                     try:
                         outcomes = ray.get(ref)
-                    except ray.exceptions.RayError:  # its worker died beyond the retries
-                        lost += size
-                        continue
-                    deliver(outcomes)
-            return lost
+                    except ray.exceptions.RayTaskError as error:  # the task's own exception
+                        again, outcomes = after_failure(work, one_line(_cause(error)))
+                    except ray.exceptions.RayError as error:  # its worker (or node) died
+                        again, outcomes = after_failure(work, death(one_line(error)))
+                    else:
+                        again = []
+                    for retry in again:
+                        submit(retry)
+                    if outcomes:
+                        deliver(outcomes)
+            return 0
         except BaseException:
             for ref in pending:
                 ray.cancel(ref, force=True)
             raise
+
+
+def _cause(error: BaseException) -> BaseException:
+    """The Python exception a ``RayTaskError`` carries (itself if it carries none)."""
+    cause = getattr(error, "cause", None)
+    return cause if isinstance(cause, BaseException) else error
 
 
 def _probe(address: str, timeout_s: float = PROBE_TIMEOUT_S) -> None:

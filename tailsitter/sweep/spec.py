@@ -7,7 +7,7 @@ every unknown key, wrong type, bad distribution and swept key the scenario refus
 was expected. The schema (every key optional unless marked required)::
 
     description = "..."            # required: what the sweep asks
-    name = "hover_robustness"      # default: the file's stem
+    name = "hover_robustness"      # default: the file's stem; letters, digits, _ . - (no "..")
     scenario = "fig4_hover"        # required: a built-in scenario or a .toml path (relative to this file)
     runs = 200                     # required: how many runs (a multiple of the grid's points)
     seed = 0                       # the master seed: every run's samples and simulation seed
@@ -34,6 +34,23 @@ flown vehicle's (the design vehicle with the model error applied). ``model_error
 the flown vehicle only, every controller keeping the one it was designed on: what a
 robustness sweep wants. ``simulation.seed`` is not a key of a sweep: each run's seed is drawn
 from the master seed and the run's index (:mod:`tailsitter.sweep.sampling`).
+
+At load every parameter is tried on the base scenario (the others at their nominal values) at
+the values that bound what it can draw: both ends of a ``uniform``, ``log_uniform`` or linear
+``grid`` (and a uniform's centre), every value of a ``choice`` or a ``grid`` of values, and a
+``normal``'s mean and mean +- 3 std (99.7 % of its draws lie between; a draw beyond can still be
+an ``invalid`` row). A value refused is an error naming that field (``parameters[1].high``,
+``parameters[0].values[2]``); refused at every value tried, it names the key. Values each
+accepted alone can still be refused together (a heavy vehicle with a weak propeller): those
+runs are ``invalid`` rows.
+
+The fingerprint ``--resume`` checks (:class:`Sweep`) covers what determines each run and
+nothing else: the master seed, the parameters (their keys, distributions, column names, order)
+and the nominal values of the relative ones; the base scenario as flown (``[set]`` applied; not
+its name, description or path); the vehicle's validated parameters, as designed and as flown
+(so an edited vehicle file or ``models/pogo.toml`` is another sweep); and tailsitter's version.
+Not the number of runs (run i does not depend on it: a sweep of 200 resumes as one of 1000),
+nor the sweep file's name, path or description.
 """
 
 from __future__ import annotations
@@ -42,7 +59,10 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 import re
+import types
+import typing
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
@@ -69,6 +89,9 @@ _OPTIONAL = ("low", "high", "mean", "std", "count", "weights", "values")
 RESERVED_COLUMNS = ("run", "seed", "status", "message", "wall_time_s", "simulated_time_s", "physics_steps")
 RESERVED_PREFIXES = ("tracking.", "estimation.")
 _KEY = re.compile(r"^[A-Za-z0-9_-]+(\.[A-Za-z0-9_-]+)*$")
+# A sweep's name is a folder's (runs/<name>-<time>): no separator, no "..".
+_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
+NORMAL_PROBE_SD = 3.0  # a normal is tried at mean +- this many standard deviations
 
 
 @dataclasses.dataclass(frozen=True)
@@ -116,21 +139,35 @@ class ParameterSpec:
         # low + i step, the last exactly high: the points a reader computes by hand.
         return tuple(self.high if i == self.count - 1 else self.low + i * step for i in range(self.count))
 
-    def centre(self) -> Scalar:
-        """A representative sample (the middle of the distribution), for checking at load that
-        the scenario accepts the key."""
-        if self.distribution == "uniform":
-            assert self.low is not None
-            assert self.high is not None
-            return 0.5 * (self.low + self.high)
-        if self.distribution == "normal":
+    def probes(self) -> list[tuple[str | None, Scalar, str]]:
+        """The samples tried on the scenario at load (see the module docstring), each with the
+        field it comes from (None: no one field, the uniform's centre) and how to say it."""
+        d = self.distribution
+        if d == "normal":
             assert self.mean is not None
-            return self.mean
-        if self.distribution == "log_uniform":
-            assert self.low is not None
-            assert self.high is not None
-            return math.sqrt(self.low * self.high)
-        return self.values[0] if self.values else self.grid_points[0]
+            assert self.std is not None
+            k = NORMAL_PROBE_SD
+            below, above = self.mean - k * self.std, self.mean + k * self.std
+            return [
+                ("mean", self.mean, f"mean = {self.mean!r}"),
+                ("std", below, f"mean - {k:g} std = {below:.6g}"),
+                ("std", above, f"mean + {k:g} std = {above:.6g}"),
+            ]
+        if self.values:  # a choice or a grid of given values
+            return [(f"values[{j}]", v, f"values[{j}] = {v!r}") for j, v in enumerate(self.values)]
+        assert self.low is not None
+        assert self.high is not None
+        ends: list[tuple[str | None, Scalar, str]] = [
+            ("low", self.low, f"low = {self.low!r}"),
+            ("high", self.high, f"high = {self.high!r}"),
+        ]
+        if d == "uniform":
+            centre = 0.5 * (self.low + self.high)
+            ends.append((None, centre, f"the distribution's centre, {centre:.6g}"))
+        elif d == "log_uniform":
+            centre = math.sqrt(self.low * self.high)
+            ends.append((None, centre, f"the distribution's geometric centre, {centre:.6g}"))
+        return ends
 
     def check(self) -> None:
         """The cross-field rules; a :class:`FieldError` relative to this table."""
@@ -223,12 +260,15 @@ class SweepSpec:
 @dataclasses.dataclass(frozen=True)
 class Sweep:
     """A sweep ready to fly: its file, the base scenario (``[set]`` applied), the nominal
-    value of each relative parameter's keys, and the fingerprint ``--resume`` checks."""
+    value of each relative parameter's keys, and the fingerprint ``--resume`` checks (see the
+    module docstring): the hash of ``fingerprint_parts``, which says what it is made of (a
+    hash each, the version as it is), so that a refusal can say what differs."""
 
     spec: SweepSpec
     base: Scenario
     nominals: Mapping[str, Any]
     fingerprint: str
+    fingerprint_parts: Mapping[str, str] = dataclasses.field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -257,8 +297,8 @@ def resolve_sweep(name_or_path: str | Path) -> Path:
 
 
 def load_sweep(name_or_path: str | Path) -> Sweep:
-    """Read and validate a sweep file, build its base scenario and check every swept key on it
-    (at the centre of its distribution), so that a sweep that loads will fly."""
+    """Read and validate a sweep file, build its base scenario and try every swept key on it
+    (at the values that bound its distribution), so that a sweep that loads will fly."""
     path = resolve_sweep(name_or_path)
     table = schema.read_toml(path)
     text = path.read_text(encoding="utf-8")
@@ -266,22 +306,84 @@ def load_sweep(name_or_path: str | Path) -> Sweep:
     def bad(error: FieldError) -> InputError:
         return InputError(str(path), error.key, error.message, schema.locate(text, error.key))
 
-    if "source" in table:
-        raise bad(FieldError("source", "unknown key"))
     raw_parameters = table.pop("parameters", [])
+    named = "name" in table
     table.setdefault("name", path.stem)
-    table["source"] = str(path)
     try:
+        _check_keys(table)
+        _check_numbers(SweepSpec, table, "")
         spec = schema.build(SweepSpec, table)
         parameters = _parameters(raw_parameters)
-        spec = dataclasses.replace(spec, parameters=parameters)
-        _check_sweep(spec)
+        spec = dataclasses.replace(spec, parameters=parameters, source=str(path))
+        _check_sweep(spec, named)
     except FieldError as error:
         raise bad(error) from None
     base = _base_scenario(spec, path, text)
     nominals = _nominals(spec, base, path, text)
     _check_on_scenario(spec, base, nominals, path, text)
-    return Sweep(spec, base, nominals, _fingerprint(spec, base))
+    parts = fingerprint_parts(spec, base, nominals)
+    return Sweep(spec, base, nominals, _hash(parts), parts)
+
+
+def _check_keys(table: Mapping[str, Any]) -> None:
+    """The top-level keys a sweep file may set (``source`` is the loader's, not the file's)."""
+    known = sorted({f.name for f in dataclasses.fields(SweepSpec) if f.name != "source"} | {"parameters"})
+    for key in table:
+        if key not in known:
+            raise FieldError(key, f"unknown key; expected one of: {', '.join(known)}")
+
+
+def _check_numbers(cls: type, table: Mapping[str, Any], prefix: str) -> None:
+    """The numbers of ``table`` that ``cls``'s fields refuse, said as a reader wrote them: an
+    integer out of range as the integer it is (``got -3``, not ``got -3.0``), an infinite or
+    NaN float as "expected a finite number". Everything else is left to :func:`schema.build`."""
+    hints = typing.get_type_hints(cls)
+    for field in dataclasses.fields(cls):
+        if field.name not in table:
+            continue
+        key = f"{prefix}.{field.name}" if prefix else field.name
+        value, kind = table[field.name], hints[field.name]
+        bounds = schema.bounds_text(field)
+        if _is(kind, int) and isinstance(value, int) and not isinstance(value, bool):
+            if not _within(field, value):
+                raise FieldError(key, f"expected an integer {_int_bounds(field)}, got {value}")
+        elif _is(kind, float) or _is(kind, tuple):  # a number or a list of numbers
+            items = value if isinstance(value, list) else [value]
+            for i, item in enumerate(items):
+                if isinstance(item, float) and not math.isfinite(item):
+                    where = f"{key}[{i}]" if isinstance(value, list) else key
+                    wanted = f"a finite number {bounds}".rstrip()
+                    raise FieldError(where, f"expected {wanted}, got {item!r}")
+
+
+def _is(kind: Any, wanted: type) -> bool:
+    """Whether a field's type is ``wanted`` or ``wanted | None`` (``tuple``: a tuple of floats)."""
+    union = typing.get_origin(kind) in (typing.Union, types.UnionType)
+    for member in typing.get_args(kind) if union else (kind,):
+        if member is wanted:
+            return True
+        if wanted is tuple and typing.get_origin(member) is tuple:
+            return all(a is float or a is Ellipsis for a in typing.get_args(member))
+    return False
+
+
+def _within(field: dataclasses.Field[Any], value: int) -> bool:
+    meta = field.metadata
+    return not (
+        (meta.get("ge") is not None and value < meta["ge"])
+        or (meta.get("gt") is not None and value <= meta["gt"])
+        or (meta.get("le") is not None and value > meta["le"])
+        or (meta.get("lt") is not None and value >= meta["lt"])
+    )
+
+
+def _int_bounds(field: dataclasses.Field[Any]) -> str:
+    symbols = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
+    return " and ".join(
+        f"{symbol} {int(field.metadata[name])}"
+        for name, symbol in symbols
+        if field.metadata.get(name) is not None
+    )
 
 
 def _parameters(raw: Any) -> tuple[ParameterSpec, ...]:
@@ -294,6 +396,7 @@ def _parameters(raw: Any) -> tuple[ParameterSpec, ...]:
             raise FieldError(prefix, f"expected a table, got {table!r}")
         values = _values(table["values"], f"{prefix}.values") if "values" in table else ()
         rest = {k: v for k, v in table.items() if k != "values"}
+        _check_numbers(ParameterSpec, rest, prefix)
         parameter = dataclasses.replace(schema.build(ParameterSpec, rest, prefix=prefix), values=values)
         try:
             parameter.check()
@@ -327,9 +430,17 @@ def _values(raw: Any, key: str) -> tuple[Scalar, ...]:
     return tuple(raw)
 
 
-def _check_sweep(spec: SweepSpec) -> None:
+def _check_sweep(spec: SweepSpec, named: bool = True) -> None:
+    """The rules across keys; ``named``: the file gives ``name`` (else it is the file's stem)."""
     if not spec.description.strip():
         raise FieldError("description", "say what the sweep asks")
+    if not _NAME.match(spec.name) or ".." in spec.name:
+        given = "" if named else " (the file's stem, the default: set name)"
+        raise FieldError(
+            "name",
+            f"{spec.name!r}{given}: expected letters, digits, '_', '.' and '-' only, without '..' "
+            "(it names the output folder runs/<name>-<time>)",
+        )
     seen: dict[str, int] = {}
     targets: dict[str, int] = {}
     for i, p in enumerate(spec.parameters):
@@ -360,10 +471,17 @@ def _check_sweep(spec: SweepSpec) -> None:
         )
 
 
-def _scenario_path(spec: SweepSpec, path: Path) -> Path:
+def _scenario_path(spec: SweepSpec, path: Path, text: str) -> Path:
+    """The base scenario's file: a built-in name, or a path relative to the sweep file that
+    must be a file (else the error names the sweep file and its ``scenario`` key)."""
     name = spec.scenario
     if name.endswith(".toml") or "/" in name:
-        return path.parent / name
+        scenario_path = path.parent / name
+        if not scenario_path.is_file():
+            shown = os.path.normpath(scenario_path.absolute())
+            what = "is a folder, expected a scenario .toml file" if scenario_path.is_dir() else "no such file"
+            raise InputError(str(path), "scenario", f"{shown}: {what}", schema.locate(text, "scenario"))
+        return scenario_path
     try:
         return resolve(name)
     except InputError as error:
@@ -373,7 +491,7 @@ def _scenario_path(spec: SweepSpec, path: Path) -> Path:
 def _base_scenario(spec: SweepSpec, path: Path, text: str) -> Scenario:
     """The base scenario with ``[set]`` applied; a bad key in ``[set]`` names the sweep file,
     a bad scenario file names itself."""
-    scenario_path = _scenario_path(spec, path)
+    scenario_path = _scenario_path(spec, path, text)
     table = schema.read_toml(scenario_path)
     if "source" in table:
         raise InputError(str(scenario_path), "source", "unknown key")
@@ -458,31 +576,68 @@ def _nominals(spec: SweepSpec, base: Scenario, path: Path, text: str) -> dict[st
 def _check_on_scenario(
     spec: SweepSpec, base: Scenario, nominals: Mapping[str, Any], path: Path, text: str
 ) -> None:
-    """Each swept key set to its distribution's centre must give a scenario that loads: a
-    misspelt key, or a distribution centred on a value the schema refuses, is found here, not
-    as a sweep whose every run is invalid."""
+    """Each parameter tried on the base scenario at its probes (:meth:`ParameterSpec.probes`):
+    a misspelt key, a misspelt choice or a bound the schema refuses is found here, not as a
+    sweep whose runs are invalid. Refused at every probe, the error names the key; else the
+    first field refused."""
     from tailsitter.sweep.sampling import applied
 
     for i, p in enumerate(spec.parameters):
-        sample = p.centre()
-        overrides = {target: applied(p, sample, nominals.get(target)) for target in p.targets}
-        try:
-            copy_scenarios(base, 1, overrides=[overrides])
-        except InputError as error:
-            key = f"parameters[{i}].{'keys' if p.keys else 'key'}"
-            where = f"{error.key}: " if error.key else ""
-            raise InputError(
-                str(path),
-                key,
-                f"{where}{error.message} (with the distribution's centre, {sample!r})",
-                schema.locate(text, key),
-            ) from None
+        refused: list[tuple[str | None, str, InputError]] = []
+        probes = p.probes()
+        for field, sample, label in probes:
+            overrides = {target: applied(p, sample, nominals.get(target)) for target in p.targets}
+            try:
+                copy_scenarios(base, 1, overrides=[overrides])
+            except InputError as error:
+                refused.append((field, label, error))
+        if not refused:
+            continue
+        field, label, first = refused[0]
+        every = len(refused) == len(probes)
+        key = (
+            f"parameters[{i}].{'keys' if p.keys else 'key'}"
+            if every or field is None
+            else f"parameters[{i}].{field}"
+        )
+        where = f"{first.key}: " if first.key else ""
+        also = "; refused at every value tried" if every and len(probes) > 1 else ""
+        message = f"{where}{first.message} (with {label}{also})"
+        raise InputError(str(path), key, message, schema.locate(text, key))
 
 
-def _fingerprint(spec: SweepSpec, base: Scenario) -> str:
-    """What identifies a sweep's rows: the validated sweep file (not its path) and the base
-    scenario as flown. ``--resume`` refuses a folder of another fingerprint."""
-    sweep = schema.as_table(dataclasses.replace(spec, source=""), omit_none=True)
-    scenario = schema.as_table(dataclasses.replace(base, source=""), omit_none=True)
-    text = json.dumps({"sweep": sweep, "scenario": scenario}, sort_keys=True, default=repr)
+def fingerprint_parts(spec: SweepSpec, base: Scenario, nominals: Mapping[str, Any]) -> dict[str, str]:
+    """What determines each run, by part (see the module docstring): a hash of the sweep's
+    parameters (seed, parameters, nominals), of the base scenario as flown, of the vehicle
+    (designed and flown), and the version of tailsitter as it is."""
+    parameters = {
+        "seed": spec.seed,
+        "parameters": [schema.as_table(p, omit_none=True) for p in spec.parameters],
+        "nominals": dict(nominals),
+    }
+    scenario = schema.as_table(dataclasses.replace(base, source="", name="", description="-"), omit_none=True)
+    vehicle = {
+        "design": schema.as_table(base.vehicle_params(), omit_none=True),
+        "flown": schema.as_table(base.plant_params(), omit_none=True),
+    }
+    return {
+        "sweep parameters": _hash(parameters),
+        "base scenario": _hash(scenario),
+        "vehicle": _hash(vehicle),
+        "version": tailsitter_version(),
+    }
+
+
+def tailsitter_version() -> str:
+    """The installed distribution's version (``unknown`` for a source tree not installed)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("tailsitter")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _hash(value: Any) -> str:
+    text = json.dumps(value, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()

@@ -37,15 +37,26 @@ def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float
     return low, high
 
 
+FLOWN = ("ok", "crashed", "diverged")  # a flight's own statuses: the trials of the rate
+NOT_FLOWN = ("invalid", "error")  # values the scenario refuses; a run that raised (a bug)
+
+
 def success(statuses: Sequence[str]) -> dict[str, Any]:
-    """The runs that ended ``ok`` among those flown, the rate and its 95 % Wilson interval."""
+    """The success rate over the runs flown: ``ok`` among ``ok``, ``crashed`` and ``diverged``,
+    with its 95 % Wilson interval. ``invalid`` runs (values the scenario refuses) and ``error``
+    runs (a run that raised, or killed its worker) are no flights, neither successes nor
+    failures of the vehicle: they are counted apart, outside the rate."""
     ok = sum(1 for s in statuses if s == "ok")
-    low, high = wilson_interval(ok, len(statuses))
+    flown = sum(1 for s in statuses if s in FLOWN)
+    low, high = wilson_interval(ok, flown)
     return {
         "ok": ok,
-        "runs": len(statuses),
-        "rate": ok / len(statuses) if statuses else None,
+        "flown": flown,
+        "rate": ok / flown if flown else None,
         "ci95": [low, high],
+        "over": "the runs flown (ok, crashed, diverged); invalid and error runs are counted apart",
+        "invalid": sum(1 for s in statuses if s == "invalid"),
+        "error": sum(1 for s in statuses if s == "error"),
         "method": "Wilson score interval, 95 % (Wilson 1927, J. Am. Stat. Assoc. 22, 209-212)",
     }
 

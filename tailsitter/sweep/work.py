@@ -8,8 +8,21 @@ run that raises is one row saying so and the others are flown. Whatever runs it,
 metrics are the same numbers bit for bit: the batch's copies are its single runs.
 
 A row's status: a flight's own (``ok``, ``crashed``, ``diverged``), ``invalid`` (the sampled
-values are refused by the scenario's validation: the message names the key) or ``error`` (the
-run raised: the message is the exception's type and text).
+values are refused by the scenario's validation: the message names the key) or ``error``.
+An ``error`` row has one shape however it came about: the message is one line, the
+exception's ``Type: text`` (whitespace and newlines collapsed), or ``worker died: ...`` for a
+run that killed its worker process twice (:func:`after_failure`); it has no metrics (NaN in
+the table), not even those of a flight that raised midway: a bug's partial flight is no
+sample of the vehicle. Such a flight's partial summary is kept in :attr:`Outcome.summary`
+(``failures/run-<index>/summary.json`` with ``--keep-failures``); a run that raised while it
+was built, or whose worker died, has none. The success rate leaves ``invalid`` and ``error``
+rows out (:func:`tailsitter.sweep.stats.success`).
+
+A chunk whose worker process died, or that raised as a whole (:func:`run_chunk` makes every
+run's exception its row, so only a fault outside any run does), is flown again one run per
+task (:func:`after_failure`): its runs that did not cause it become rows like any other, and
+a run that kills its worker (or raises) again on its own is an ``error`` row, not flown a
+third time, so that ``--resume`` does not lose it again.
 """
 
 from __future__ import annotations
@@ -40,11 +53,18 @@ class Outcome:
     summary: Mapping[str, Any] | None = None
 
 
+Fly = Callable[[Scenario, Sequence[Job], int], list[Outcome]]
+"""What a backend calls to fly a chunk (base, jobs, threads): :func:`run_chunk`; a picklable
+module-level function, so that worker processes and Ray tasks can be handed it."""
+
+
 class Backend(Protocol):
     """Flies ``jobs`` in chunks sized for its workers (:func:`chunked`) and hands each
     chunk's outcomes to ``deliver`` in the calling thread as the chunk finishes (in any
-    order). Returns how many runs were lost (a worker process that died);
-    ``KeyboardInterrupt`` stops it, its workers stopped, and propagates.
+    order); a chunk whose worker died is flown again run by run (:func:`after_failure`).
+    Returns how many runs it could make no row of (0 for the built-in backends: every run
+    ends as a row; ``--resume`` flies any missing); ``KeyboardInterrupt`` stops it, its
+    workers stopped, and propagates.
 
     A context manager: entered before the sweep's folder is claimed (a cluster that cannot be
     reached is bad input found before anything is written), left when the sweep ends."""
@@ -99,16 +119,28 @@ def one_line(error: BaseException) -> str:
     return text if isinstance(error, InputError) else f"{type(error).__name__}: {text}"
 
 
+def collapse(text: str) -> str:
+    """``text`` on one line: every run of whitespace (newlines too) one space."""
+    return " ".join(text.split())
+
+
 def _outcome(index: int, summary: Mapping[str, Any], wall_s: float) -> Outcome:
+    """A flight's summary as its outcome; an ``error`` (its flight raised midway) without
+    metrics, as every error row (see the module docstring)."""
     status = str(summary["status"])
     return Outcome(
         index,
         status,
-        str(summary["message"]),
+        collapse(str(summary["message"])),
         wall_s,
-        flatten_metrics(summary),
+        {} if status == "error" else flatten_metrics(summary),
         None if status == "ok" else summary,
     )
+
+
+def error_outcome(index: int, message: str, wall_s: float = 0.0) -> Outcome:
+    """An ``error`` row without a flight: no metrics, no summary."""
+    return Outcome(index, "error", collapse(message), wall_s, {})
 
 
 def run_one(base: Scenario, job: Job) -> Outcome:
@@ -129,7 +161,7 @@ def run_one(base: Scenario, job: Job) -> Outcome:
     except InputError as error:
         return Outcome(job.index, "invalid", one_line(error), time.perf_counter() - start, {})
     except Exception as error:
-        return Outcome(job.index, "error", one_line(error), time.perf_counter() - start, {})
+        return error_outcome(job.index, one_line(error), time.perf_counter() - start)
     return _outcome(job.index, summary, time.perf_counter() - start)
 
 
@@ -143,6 +175,8 @@ def run_chunk(base: Scenario, jobs: Sequence[Job], threads: int = 1) -> list[Out
             copy_scenarios(base, 1, [job.seed], [job.overrides])
         except InputError as error:
             outcomes[job.index] = Outcome(job.index, "invalid", one_line(error), 0.0, {})
+        except Exception as error:  # a bug in building it: its row, the others flown
+            outcomes[job.index] = error_outcome(job.index, one_line(error))
         else:
             flyable.append(job)
     if len(flyable) > 1 and base.simulation.plant == "mujoco":
@@ -167,7 +201,7 @@ def run_chunk(base: Scenario, jobs: Sequence[Job], threads: int = 1) -> list[Out
     return [outcomes[j.index] for j in jobs]
 
 
-MAX_CHUNK = 16  # runs per chunk at most: what a Ctrl-C or a dead worker can cost per worker
+MAX_CHUNK = 16  # runs per chunk at most: what a Ctrl-C costs per worker (a dead one: a retry)
 
 
 def chunked(jobs: Sequence[Job], workers: int) -> list[list[Job]]:
@@ -175,3 +209,29 @@ def chunked(jobs: Sequence[Job], workers: int) -> list[list[Job]]:
     together), 1 to :data:`MAX_CHUNK` runs each. How runs are chunked changes no number."""
     size = max(1, min(MAX_CHUNK, math.ceil(len(jobs) / (4 * max(1, workers)))))
     return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
+
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """Jobs handed to one worker at once: a chunk, or (``alone``) one run of a chunk that
+    failed, flown on its own."""
+
+    jobs: tuple[Job, ...]
+    alone: bool = False
+
+
+def after_failure(task: Task, reason: str) -> tuple[list[Task], list[Outcome]]:
+    """What follows a task whose worker died or that raised (``reason``: what happened, one
+    line): a chunk's runs, each a task of its own, to fly again; a run already alone, its
+    ``error`` row (it failed twice: in its chunk and alone). Returns (tasks, rows)."""
+    if not task.alone:
+        return [Task((j,), alone=True) for j in task.jobs], []
+    (job,) = task.jobs
+    return [], [error_outcome(job.index, reason)]
+
+
+def death(detail: str) -> str:
+    """The message of a run that killed its worker twice (``detail``: how it died)."""
+    return (
+        f"worker died: {collapse(detail)}, flying this run alone after its chunk failed too (not flown again)"
+    )
