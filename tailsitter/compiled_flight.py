@@ -421,22 +421,30 @@ class CompiledFlight:
     def attach(
         cls, sim: Simulator, policy: Any, log: FlightLog, monitor: Any, record_every: int
     ) -> CompiledFlight | None:
-        """The compiled loop for this flight, or None where it is not the flight's twin: any
-        other aerodynamics, backend or policy, another log layout, or a MuJoCo build whose
-        structs or library it cannot find, or sources that are not the pinned ones."""
+        """The compiled loop for this flight, or None where it is not the flight's twin
+        (:meth:`applies`)."""
+        return cls(sim, policy, log, monitor, record_every) if cls.applies(sim, policy, log) else None
+
+    @staticmethod
+    def applies(sim: Simulator, policy: Any, log: FlightLog) -> bool:
+        """Whether the compiled loop is this flight's twin, compiled (or loaded from numba's
+        cache) by the time it answers yes; not for any other aerodynamics, backend or policy,
+        another log layout, a MuJoCo build whose structs or library it cannot find, or
+        sources that are not the pinned ones."""
         if sim.aero != "hover" or sim.backend != "native" or type(policy) not in POLICIES:
-            return None
+            return False
         if log.names != STATE_COLUMNS + COMMAND_COLUMNS + POLICIES[type(policy)][1] + LOAD_COLUMNS:
-            return None
+            return False
         if not _sources_pinned():
-            return None  # a kernel cached from other sources could load: fly the Python loop
+            return False  # a kernel cached from other sources could load: fly the Python loop
         try:
             if mj_step_function() is None:
-                return None
+                return False
             data_offsets(mujoco.__version__)
         except RuntimeError:
-            return None
-        return cls(sim, policy, log, monitor, record_every)
+            return False
+        compiled()
+        return True
 
     def fly(self, tick0: int, tick1: int) -> None:
         """Fly ticks ``tick0`` to ``tick1 - 1`` (tick k: the command of tick k - 1 held for a
