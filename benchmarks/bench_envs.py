@@ -81,6 +81,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=5000, help="environment steps per configuration")
     parser.add_argument("--action", default="surfaces", choices=envs.ACTION_MODES)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--vector", type=int, default=4, help="copies in Gymnasium's vector envs (0: skip)")
     args = parser.parse_args()
     configs = [
         ("hover", "hover"),
@@ -103,6 +104,36 @@ def main() -> None:
         print(
             f"  {label:26s} bare {bare:6.0f} ticks/s   plant {plant:6.0f} ({plant / bare:5.3f} of bare)   "
             f"env {rate:6.0f} steps/s ({rate / bare:5.3f} of bare, {rate / 100.0:4.0f}x real time)"
+        )
+    if args.vector:
+        vector_rows(args.vector, args.steps, args.repeats)
+
+
+def vector_rows(copies: int, steps: int, repeats: int) -> None:
+    """``hover`` (hover model) through Gymnasium's own vector environments, ``copies`` at a
+    time: in this process one after the other (``sync``) and one per subprocess (``async``,
+    its pipes against the 2 cores)."""
+    import gymnasium
+
+    import tailsitter.envs.gym  # noqa: F401  # registers the ids
+
+    hover = 0.5  # normalised throttle 0.5 is 0.75, about the hover thrust
+    for mode in ("sync", "async"):
+        env = gymnasium.make_vec("tailsitter/Hover-v0", num_envs=copies, vectorization_mode=mode)
+        env.reset(seed=0)
+        action = np.zeros((copies, 4))
+        action[:, 0] = hover
+        best, bare = 0.0, 0.0
+        for _ in range(repeats):
+            bare = max(bare, bare_ticks_per_s(steps))
+            start = time.perf_counter()
+            for _ in range(max(1, steps // copies)):
+                env.step(action)
+            best = max(best, copies * max(1, steps // copies) / (time.perf_counter() - start))
+        env.close()
+        print(
+            f"  hover (hover), make_vec {mode:5s} x{copies}  bare {bare:6.0f} ticks/s   "
+            f"env {best:6.0f} steps/s ({best / bare:5.3f} of bare)"
         )
 
 

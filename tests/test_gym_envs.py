@@ -140,3 +140,26 @@ def test_a_crash_on_the_last_tick_terminates_and_does_not_truncate() -> None:
 def test_flat_observation_is_flattens_to_say() -> None:
     with pytest.raises(TypeError, match="pass flatten="):
         tailsitter_gym.TailsitterEnv("hover", flat_observation=True)
+
+
+def test_gymnasiums_vector_env_is_its_copies() -> None:
+    """``gymnasium.make_vec`` (sync) of three hover copies reset from seed 0 seeds copy i
+    with i (Gymnasium's rule): each copy's first 20 steps are the single environment's from
+    ``reset(seed=i)``, bit for bit."""
+    vector = gymnasium.make_vec("tailsitter/Hover-v0", num_envs=3, vectorization_mode="sync")
+    action = np.array([0.5, 0.1, -0.1, 0.05])
+    got, _ = vector.reset(seed=0)
+    steps = [got]
+    for _ in range(20):
+        got, *_ = vector.step(np.tile(action, (3, 1)))
+        steps.append(got)
+    vector.close()
+    for i in range(3):
+        single = gymnasium.make("tailsitter/Hover-v0")
+        want, _ = single.reset(seed=i)
+        for k, observation in enumerate(steps):
+            if k:
+                want, *_ = single.step(action)
+            for key in want:
+                assert np.array_equal(observation[key][i], want[key]), (i, k, key)
+        single.close()
