@@ -7,7 +7,7 @@ its copies without the GIL; other flights step only their physics in parallel, t
 policies one after the other) or processes (everything in parallel, each worker paying its
 imports and the compiled callback's load once, about 3 s). Measured on this 2-core machine,
 8 fig4_hover copies of 10 s: 0.44 s on one thread, 0.28 s on two; the built-in
-hover_robustness (200 runs of 45 s): 53 s on one thread, 28 s on two threads in one process,
+hover_robustness (as it was, 200 runs of 45 s): 53 s on one thread, 28 s on two threads in one process,
 about 27 s on two processes. Workers are
 started with ``spawn``: a fresh interpreter, no threads or MuJoCo callbacks inherited.
 
