@@ -198,3 +198,35 @@ def test_an_interrupt_keeps_every_row_flown(monkeypatch: pytest.MonkeyPatch) -> 
         fly(sim, policy, 10.0, log=log, safety=SafetyMonitor(sim))
     assert log.rows == 1 + 3 * 50  # tick 0, then three blocks of 1000 / 20 ticks
     assert log.column("time_s")[-1] == sim.time_s
+
+
+def _random_start(rng: np.random.Generator) -> list[str]:
+    """Somewhere aloft or on the ground, moving, tilted and spinning, at some throttle."""
+    vel = ", ".join(f"{v:.3f}" for v in rng.uniform(-2.0, 2.0, 3))
+    rates = ", ".join(f"{w:.3f}" for w in rng.uniform(-3.0, 3.0, 3))
+    return [
+        "initial.on_ground=false",
+        f"initial.altitude_m={rng.uniform(0.5, 20.0):.3f}",
+        f"initial.velocity_ned_m_s=[{vel}]",
+        f"initial.body_rates_rad_s=[{rates}]",
+        f"initial.tilt_deg={rng.uniform(0.0, 60.0):.3f}",
+        f"initial.tilt_toward_deg={rng.uniform(-180.0, 180.0):.3f}",
+        f"initial.heading_deg={rng.uniform(-180.0, 180.0):.3f}",
+        f"initial.throttle={rng.uniform(0.0, 1.0):.3f}",
+    ]
+
+
+@pytest.mark.parametrize("case", range(10))
+def test_random_starts_are_the_python_loop_bit_for_bit(case: int) -> None:
+    """Ten random starts (seeded), each flown 3 s by the hover controller (even cases) or the
+    attitude loop alone (odd): the same rows, and the same ending whatever it is (some of
+    these starts crash or touch down hard), compiled or not."""
+    rng = np.random.default_rng(1000 + case)
+    name = "fig4_hover" if case % 2 == 0 else "attitude_recovery"
+    sets = [*_random_start(rng), "simulation.duration_s=3"]
+    if name == "attitude_recovery":
+        sets += ["initial.random_tilt_max_deg=0", "initial.random_heading_max_deg=0"]
+    python, how_p = _flown(sets, compiled=False, name=name)
+    compiled, how_c = _flown(sets, compiled=True, name=name)
+    assert how_c == how_p
+    assert _same(python, compiled)
