@@ -20,12 +20,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import datetime
+import importlib
 import os
 import signal
 import socket
 import subprocess
 import sys
-import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from types import FrameType
@@ -46,43 +46,48 @@ class _ArgumentParser(argparse.ArgumentParser):
 
 
 class Progress:
-    """Progress of a long computation on stderr: on a terminal a bar with an ETA, redrawn at
-    most every 0.1 s; elsewhere (CI, ``| tee``) a plain line at every tenth of the way."""
+    """Progress of a long computation on stderr: on a terminal a tqdm bar with an ETA (the bar
+    ``tailsitter sweep`` draws too); elsewhere (CI, ``| tee``) a plain line at every tenth of
+    the way."""
 
     def __init__(self, label: str, stream: TextIO, unit: str | None = "s"):
         self._label = label
         self._unit = unit  # of the progress's values: shown as "t = 2.0 / 5.0 s"; None: hidden
         self._stream = stream
         self._tty = stream.isatty()
-        self._start = time.monotonic()
-        self._last = 0.0
         self._tenth = 0
+        self._bar: Any = None
 
     def __call__(self, t: float, total: float) -> None:
         fraction = min(max(t / total, 0.0), 1.0) if total > 0 else 1.0
-        where = f"  t = {t:.1f} / {total:.1f} {self._unit}" if self._unit else ""
-        now = time.monotonic()
-        if not self._tty:
-            tenth = int(fraction * 10.0 + 1e-9)
-            if tenth > self._tenth:
-                self._tenth = tenth
-                self._stream.write(f"{self._label}: {fraction:4.0%}{where}\n")
-                self._stream.flush()
+        if self._tty:
+            if self._bar is None:
+                self._bar = self._new_bar(total)
+            self._bar.update(min(max(t, 0.0), total) - self._bar.n)
             return
-        if now - self._last < 0.1 and t < total:
-            return
-        self._last = now
-        elapsed = now - self._start
-        eta = f"  ETA {elapsed * (1.0 - fraction) / fraction:5.0f} s" if fraction > 0.02 else ""
-        filled = round(30 * fraction)
-        bar = "#" * filled + "-" * (30 - filled)
-        self._stream.write(f"\r  {self._label}  [{bar}] {fraction:4.0%}{where}{eta}")
-        self._stream.flush()
+        tenth = int(fraction * 10.0 + 1e-9)
+        if tenth > self._tenth:
+            self._tenth = tenth
+            where = f"  t = {t:.1f} / {total:.1f} {self._unit}" if self._unit else ""
+            self._stream.write(f"{self._label}: {fraction:4.0%}{where}\n")
+            self._stream.flush()
+
+    def _new_bar(self, total: float) -> Any:
+        # Imported by name: tqdm ships no type hints (its bar is Any here either way).
+        tqdm = importlib.import_module("tqdm").tqdm
+        where = f"  t = {{n:.1f}} / {{total:.1f}} {self._unit}" if self._unit else ""
+        return tqdm(
+            total=total,
+            desc=self._label,
+            file=self._stream,
+            dynamic_ncols=True,
+            mininterval=0.1,
+            bar_format="{desc} {percentage:3.0f}%|{bar}|" + where + "  ETA {remaining}",
+        )
 
     def done(self) -> None:
-        if self._tty:
-            self._stream.write("\n")
-            self._stream.flush()
+        if self._bar is not None:
+            self._bar.close()
 
 
 def _default_out(name: str) -> Path:
