@@ -37,24 +37,29 @@ def data_path(filename: str) -> Path:
     return _folder("tailsitter") / "data" / filename
 
 
+def builtin_file(name_or_path: str | Path, folder: Path, message: str, source: str | None = None) -> Path:
+    """A file given by path (a :class:`Path`, or text ending in ``.toml`` or holding a ``/``)
+    or by the name of a built-in one in ``folder`` (its stem). An unknown name is an
+    :class:`InputError` from ``source`` (default: the name): ``message`` (``{name}`` the name),
+    then the names there are."""
+    text = str(name_or_path)
+    if isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text:
+        return Path(name_or_path)
+    path = folder / f"{text}.toml"
+    if not path.is_file():
+        known = ", ".join(sorted(p.stem for p in folder.glob("*.toml"))) or "none"
+        said = message.format(name=repr(text))
+        raise InputError(source or text, None, f"{said}; expected one of: {known}, or a .toml path")
+    return path
+
+
 def builtin_vehicles() -> list[str]:
     return sorted(p.stem for p in models_dir().glob("*.toml"))
 
 
 def vehicle_path(name_or_path: str | Path) -> Path:
     """Resolve a built-in vehicle name or a file path to the vehicle's TOML file."""
-    text = str(name_or_path)
-    if isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text:
-        return Path(name_or_path)
-    path = models_dir() / f"{text}.toml"
-    if not path.is_file():
-        known = ", ".join(builtin_vehicles())
-        raise InputError(
-            "vehicle",
-            None,
-            f"unknown built-in vehicle {text!r}; expected one of: {known}, or a .toml path",
-        )
-    return path
+    return builtin_file(name_or_path, models_dir(), "unknown built-in vehicle {name}", "vehicle")
 
 
 def model_template_path() -> Path:

@@ -663,11 +663,4 @@ DEFAULT_SCENARIO = "fig4_hover"
 
 def resolve(name_or_path: str | Path) -> Path:
     """A built-in scenario name (``fig4_hover``) or a file path."""
-    text = str(name_or_path)
-    if isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text:
-        return Path(name_or_path)
-    path = resources.scenarios_dir() / f"{text}.toml"
-    if not path.is_file():
-        known = ", ".join(p.stem for p in builtin_scenarios())
-        raise InputError(text, None, f"no such built-in scenario; expected one of: {known}, or a .toml path")
-    return path
+    return resources.builtin_file(name_or_path, resources.scenarios_dir(), "no such built-in scenario")

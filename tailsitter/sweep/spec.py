@@ -286,14 +286,7 @@ def builtin_sweeps() -> list[Path]:
 
 def resolve_sweep(name_or_path: str | Path) -> Path:
     """A built-in sweep name (``hover_robustness``) or a file path."""
-    text = str(name_or_path)
-    if isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text:
-        return Path(name_or_path)
-    path = builtin_sweeps_dir() / f"{text}.toml"
-    if not path.is_file():
-        known = ", ".join(p.stem for p in builtin_sweeps()) or "none"
-        raise InputError(text, None, f"no such built-in sweep; expected one of: {known}, or a .toml path")
-    return path
+    return resources.builtin_file(name_or_path, builtin_sweeps_dir(), "no such built-in sweep")
 
 
 def load_sweep(name_or_path: str | Path) -> Sweep:
