@@ -7,8 +7,9 @@
     tailsitter vehicle [NAME|FILE] [--export FILE.xml]
     tailsitter sections [--out FILE.png]
     tailsitter corridor [NAME|FILE] [--out FILE.png] [--flight-paths DEG,...] [--reynolds RE]
-    tailsitter sweep FILE [--out DIR] [--workers N] [--threads T] [--backend local|ray]
-                          [--address ADDR] [--resume] [--keep-failures] [--no-plot]
+    tailsitter sweep FILE [--out DIR] [--set key=value ...] [--runs N] [--workers N] [--threads T]
+                          [--backend local|ray] [--address ADDR] [--resume] [--keep-failures]
+                          [--no-plot]
 
 Exit status: 0 ok, 1 the flight crashed or diverged, 2 bad input, 3 an output could not be
 written (full disk, folder gone; the others are), 130 interrupted. Bad input is one line on
@@ -22,6 +23,7 @@ import contextlib
 import datetime
 import importlib
 import os
+import shlex
 import signal
 import socket
 import subprocess
@@ -390,7 +392,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise InputError("--address", None, "a Ray cluster's address: expected with --backend ray")
     if args.resume and not args.out:
         raise InputError("--resume", None, "expected --out DIR: the folder of the sweep to continue")
-    sweep = load_sweep(args.file)
+    if args.runs is not None and args.runs < 1:
+        raise InputError("--runs", None, f"{args.runs}: expected 1 or more")
+    sweep = load_sweep(args.file, args.overrides, args.runs)
     out = Path(args.out) if args.out else _default_out(sweep.name)
     backend: Backend = (
         RayBackend(args.address)
@@ -401,7 +405,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         sweep, out, backend, resume=args.resume, keep_failures=args.keep_failures, plot=not args.no_plot
     )
     print(summary_line(sweep, result))
-    again = f"tailsitter sweep {args.file} --out {out} --resume"
+    flags = "".join(f" --set {shlex.quote(item)}" for item in args.overrides)
+    flags += f" --runs {args.runs}" if args.runs is not None else ""
+    again = f"tailsitter sweep {shlex.quote(str(args.file))}{flags} --out {shlex.quote(str(out))} --resume"
     if result.interrupted:
         print(f"tailsitter: interrupted; the runs flown are kept, continue with: {again}", file=sys.stderr)
         return INTERRUPTED
@@ -487,6 +493,16 @@ def _parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("file", help="a built-in sweep name (hover_robustness) or a sweep .toml file")
     sweep.add_argument("--out", help="output folder (default: runs/<sweep>-<timestamp>)")
+    sweep.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="add to or replace the sweep file's [set] (every run's scenario key), e.g. "
+        "--set controller.attitude.damping_ratio=[1.2,1.2,0.8]; repeatable",
+    )
+    sweep.add_argument("--runs", type=int, help="the number of runs (default: the file's)")
     sweep.add_argument(
         "--workers", type=int, help="local worker processes (default: the machine's cores; local backend)"
     )

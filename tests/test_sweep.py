@@ -979,3 +979,23 @@ def test_resume_refuses_a_folder_flown_on_another_vehicle(
     assert f"): another tailsitter ({sweep.fingerprint_parts['version']} there, 99.0 here):" in str(
         refused.value
     )
+
+
+def test_the_command_lines_set_and_runs_are_the_files(tmp_path: Path) -> None:
+    """``--set`` and ``--runs`` are what the same keys in the file would be: the same sweep
+    (fingerprint and jobs) whether the file says them or the command line does, a --set
+    replacing the file's own value of its key; a bad one is refused as the file's would be."""
+    written = _sweep(
+        tmp_path, SMALL.replace("runs = 4", "runs = 6").replace("duration_s = 2.0", "duration_s = 1.0")
+    )
+    given = load_sweep(tmp_path / "sweep.toml", ["simulation.duration_s=1.0"], 6)
+    source = tmp_path / "plain.toml"
+    source.write_text(SMALL)
+    said = load_sweep(source, ["simulation.duration_s=1.0"], 6)
+    assert said.fingerprint == written.fingerprint == given.fingerprint
+    assert [job(said, i) for i in range(6)] == [job(written, i) for i in range(6)]
+    assert said.base.simulation.duration_s == 1.0
+    with pytest.raises(InputError, match=r"set\.simulation\.durration_s: unknown key"):
+        load_sweep(source, ["simulation.durration_s=1.0"])
+    with pytest.raises(InputError, match=r"^--set: nokey: expected key=value"):
+        load_sweep(source, ["nokey"])

@@ -63,14 +63,14 @@ import os
 import re
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
 from tailsitter import resources, schema
 from tailsitter.batch import copy_scenarios
 from tailsitter.errors import FieldError, InputError
-from tailsitter.scenario import Scenario, copy_table, resolve, set_dotted
+from tailsitter.scenario import Scenario, apply_overrides, copy_table, resolve, set_dotted
 
 Scalar = bool | int | float | str
 Distribution = Literal["uniform", "normal", "log_uniform", "choice", "grid"]
@@ -289,12 +289,18 @@ def resolve_sweep(name_or_path: str | Path) -> Path:
     return resources.builtin_file(name_or_path, builtin_sweeps_dir(), "no such built-in sweep")
 
 
-def load_sweep(name_or_path: str | Path) -> Sweep:
+def load_sweep(name_or_path: str | Path, sets: Sequence[str] = (), runs: int | None = None) -> Sweep:
     """Read and validate a sweep file, build its base scenario and try every swept key on it
-    (at the values that bound its distribution), so that a sweep that loads will fly."""
+    (at the values that bound its distribution), so that a sweep that loads will fly.
+    ``sets`` (``key=value``, the CLI's ``--set``) add to or replace the file's ``[set]``;
+    ``runs`` (``--runs``) replaces its run count; both validated as the file is."""
     path = resolve_sweep(name_or_path)
     table = schema.read_toml(path)
     text = path.read_text(encoding="utf-8")
+    if sets:
+        table["set"] = _with_sets(table.get("set", {}), list(sets))
+    if runs is not None:
+        table["runs"] = runs
 
     def bad(error: FieldError) -> InputError:
         return InputError(str(path), error.key, error.message, schema.locate(text, error.key))
@@ -316,6 +322,18 @@ def load_sweep(name_or_path: str | Path) -> Sweep:
     _check_on_scenario(spec, base, nominals, path, text)
     parts = fingerprint_parts(spec, base, nominals)
     return Sweep(spec, base, nominals, _hash(parts), parts)
+
+
+def _with_sets(given: Any, sets: list[str]) -> Any:
+    """The file's ``[set]`` (nested or dotted keys alike) with the ``--set`` items at their
+    dotted keys, one wins over the file's; a ``[set]`` that is not a table is left for the
+    schema to refuse."""
+    if not isinstance(given, Mapping):
+        return given
+    merged: dict[str, Any] = {}
+    for key, value in schema.Settings.from_table(given):
+        set_dotted(merged, key, list(value) if isinstance(value, tuple) else value, "set")
+    return apply_overrides(merged, sets, "--set")
 
 
 def _check_keys(table: Mapping[str, Any]) -> None:
