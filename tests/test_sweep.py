@@ -227,6 +227,21 @@ def test_a_scaled_vector_keeps_its_shape(tmp_path: Path) -> None:
     assert j.overrides["model_error.overrides.wing.trailing_edge_x_m"] == -0.38 + d
 
 
+def test_the_turbulence_sweep_draws_each_runs_air() -> None:
+    """hover_turbulence_seeds: hover_turbulence's own scenario, each run a seed of its own
+    (its turbulence and sensor noise) and a mean wind at 6 m within [0.5, 2] m/s from any
+    direction; the first runs' draws lie there and differ."""
+    sweep = load_sweep("hover_turbulence_seeds")
+    assert sweep.base.name == "hover_turbulence"
+    assert sweep.base.uses_sensors
+    jobs = [job(sweep, i) for i in range(20)]
+    speeds = [float(j.samples["wind_6m_m_s"]) for j in jobs]
+    directions = [float(j.samples["wind_from_deg"]) for j in jobs]
+    assert all(0.5 <= v <= 2.0 for v in speeds)
+    assert all(0.0 <= v <= 360.0 for v in directions)
+    assert len(set(speeds)) == len(set(directions)) == len({j.seed for j in jobs}) == 20
+
+
 def test_the_builtin_sweep_loads_and_varies_twenty_percent() -> None:
     """hover_robustness: fig4_hover's flown vehicle within +-20 %: mass 0.28-0.42 kg, the
     inertia and CT by factors 0.8-1.2, the CM +-0.0469 m (20 % of its 0.2345 m behind the
@@ -520,7 +535,7 @@ def test_a_sweeps_name_is_a_folder_name(tmp_path: Path, capsys: pytest.CaptureFi
     [
         (
             ["sweep", "no_such_sweep"],
-            "no_such_sweep: no such built-in sweep; expected one of: hover_robustness",
+            "no_such_sweep: no such built-in sweep; expected one of: hover_robustness, hover_turbulence_seeds,",
         ),
         (["sweep", "hover_robustness", "--workers", "0"], "--workers: 0: expected 1 or more"),
         (["sweep", "hover_robustness", "--threads", "0"], "--threads: 0: expected 1 or more"),
