@@ -5,6 +5,7 @@ flies), resume, failures as rows, the Wilson interval by hand."""
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 import math
@@ -889,10 +890,18 @@ def test_a_copy_that_raises_mid_flight_is_an_error_row_like_any_other(
     assert json.loads((out / "sweep.json").read_text())["success"]["error"] == 1
 
 
-def _faulty_chunk(base: Scenario, jobs: Sequence[Job], threads: int) -> list[Outcome]:
+def _faulty_chunk(base: Scenario, jobs: Sequence[Job], threads: int, log: str | None = None) -> list[Outcome]:
     """A unit of work whose worker dies on any chunk holding run 3 and that raises on any
-    holding run 6 (module level: the spawned workers import it by name)."""
-    indices = {j.index for j in jobs}
+    holding run 6 (module level: the spawned workers import it by name). With ``log``, each
+    task is first noted there as a line ``<worker pid> <run> ...`` (one O_APPEND write: the
+    workers' lines never interleave)."""
+    indices = [j.index for j in jobs]
+    if log is not None:
+        fd = os.open(log, os.O_WRONLY | os.O_APPEND | os.O_CREAT)
+        try:
+            os.write(fd, " ".join(str(n) for n in (os.getpid(), *indices)).encode() + b"\n")
+        finally:
+            os.close(fd)
     if 3 in indices:
         os._exit(3)
     if 6 in indices:
@@ -900,32 +909,87 @@ def _faulty_chunk(base: Scenario, jobs: Sequence[Job], threads: int) -> list[Out
     return sweep_work.run_chunk(base, jobs, threads)
 
 
+def _tasks_flown(log: Path) -> tuple[list[tuple[int, ...]], str]:
+    """The tasks :func:`_faulty_chunk` noted in ``log`` (sorted), and each worker's tasks in
+    the order it was handed them, e.g. ``worker 4121: (0, 1) (4, 5) (3)``, for messages."""
+    by_worker: dict[int, list[tuple[int, ...]]] = {}
+    for line in log.read_text(encoding="utf-8").splitlines():
+        pid, *runs = (int(n) for n in line.split())
+        by_worker.setdefault(pid, []).append(tuple(runs))
+    tasks = sorted(t for ts in by_worker.values() for t in ts)
+    history = "; ".join(
+        f"worker {pid}: " + " ".join(f"({', '.join(map(str, t))})" for t in ts)
+        for pid, ts in by_worker.items()
+    )
+    return tasks, history
+
+
+def _row_differences(a: Sequence[Row], b: Sequence[Row]) -> list[str]:
+    """How rows ``a`` differ from rows ``b`` (by position; the wall time aside), one line per
+    run and difference: its status and message, the keys only one side has, each value that
+    differs (NaN equal to NaN). Empty where :func:`_same_rows` holds."""
+    if len(a) != len(b):
+        return [f"{len(a)} rows, expected {len(b)}"]
+    out = []
+    for x, y in zip(a, b, strict=True):
+        run = f"run {x.get('run')}"
+        got, want = (x.get("status"), x.get("message")), (y.get("status"), y.get("message"))
+        if got != want:
+            out.append(f"{run}: status and message {got}, expected {want}")
+        keys, expected = set(x) - {"wall_time_s"}, set(y) - {"wall_time_s"}
+        if keys - expected:
+            out.append(f"{run}: keys not expected: {sorted(keys - expected)}")
+        if expected - keys:
+            out.append(f"{run}: keys missing: {sorted(expected - keys)}")
+        for k in sorted(keys & expected - {"status", "message"}):
+            u, v = x[k], y[k]
+            nans = isinstance(u, float) and isinstance(v, float) and math.isnan(u) and math.isnan(v)
+            if not (u == v or nans):
+                out.append(f"{run}: {k} = {u!r}, expected {v!r}")
+    return out
+
+
+# The tasks of test_a_run_that_kills_its_worker_twice_is_an_error_row, whatever the timing:
+# the five chunks, then (2, 3)'s and (6, 7)'s runs one per task.
+FAULTY_TASKS = sorted([(0, 1), (2, 3), (4, 5), (6, 7), (8, 9), (2,), (3,), (6,), (7,)])
+
+
 def test_a_run_that_kills_its_worker_twice_is_an_error_row(tmp_path: Path) -> None:
     """Ten runs in chunks of two on two processes. The worker flying (2, 3) dies: 2 and 3 are
     flown one per task, 2 is its row, 3 kills its worker again and is an error row saying so.
     The chunk (6, 7) raises as a whole: 7 alone is its row, 6 alone raises again: an error row
-    with the exception. Nothing is lost, every other row is the in-process sweep's, and
-    --resume has nothing left to fly (a run that kills its worker is not lost again)."""
+    with the exception. Those are all the tasks, however the workers' timing falls (which
+    worker flies which task, in what order, is the only thing it decides). Nothing is lost,
+    every other row is the in-process sweep's, and --resume has nothing left to fly (a run
+    that kills its worker is not lost again). A failure says which rows and keys differ and
+    what each worker flew."""
     text = SMALL.replace("runs = 4", "runs = 10")
     sweep = _sweep(tmp_path, text)
     reference = run_sweep(sweep, tmp_path / "ref", LocalBackend(1), stream=_quiet(), plot=False).rows
     jobs = [job(sweep, i) for i in range(10)]
     assert [[j.index for j in c] for c in sweep_work.chunked(jobs, 2)][1] == [2, 3]
-    out = tmp_path / "out"
-    result = run_sweep(sweep, out, LocalBackend(2, fly=_faulty_chunk), stream=_quiet(), plot=False)
-    assert result.lost == 0
-    assert result.complete
-    assert result.rows[3]["status"] == "error"
-    assert result.rows[3]["message"] == (
-        "worker died: exit code 3, flying this run alone after its chunk failed too (not flown again)"
+    out, log = tmp_path / "out", tmp_path / "tasks.log"
+    fly = functools.partial(_faulty_chunk, log=str(log))
+    result = run_sweep(sweep, out, LocalBackend(2, fly=fly), stream=_quiet(), plot=False)
+    tasks, history = _tasks_flown(log)
+    rows = {int(r["run"]): r for r in result.rows}
+    others = [i for i in range(10) if i not in (3, 6) and i in rows]
+    differences = [f"run {i}: no row" for i in range(10) if i not in rows]
+    differences += _row_differences([rows[i] for i in others], [reference[i] for i in others])
+    report = "\n".join(
+        [f"tasks flown: {history}", *(f"unlike the in-process sweep: {d}" for d in differences)]
     )
-    assert (result.rows[6]["status"], result.rows[6]["message"]) == (
+    assert tasks == FAULTY_TASKS, report
+    assert result.lost == 0, report
+    assert result.complete, report
+    died = "worker died: exit code 3, flying this run alone after its chunk failed too (not flown again)"
+    assert (rows[3]["status"], rows[3]["message"]) == ("error", died), report
+    assert (rows[6]["status"], rows[6]["message"]) == (
         "error",
         "RuntimeError: a fault of the chunk",
-    )
-    assert set(result.rows[3]) == set(result.rows[6]) == _ERROR_ROW_KEYS
-    others = [i for i in range(10) if i not in (3, 6)]
-    assert _same_rows([result.rows[i] for i in others], [reference[i] for i in others])
+    ), report
+    assert set(rows[3]) == set(rows[6]) == _ERROR_ROW_KEYS
+    assert not differences, report
     counting = _Counting()
     assert run_sweep(sweep, out, counting, resume=True, stream=_quiet(), plot=False).flown == 0
     assert counting.flown == []
