@@ -357,6 +357,26 @@ def compiled() -> None:
     fly_ticks.compile(SIGNATURE)
 
 
+def warm_caches() -> None:
+    """Compile (or load) every kernel numba caches on disk for these flights, here and now:
+    processes started after this find the cache complete. numba writes a new index before its
+    code, so processes starting together on the first run after an upgrade could otherwise
+    load a kernel that is being replaced (what a sweep's worker processes would do). The
+    policies are asked once each, on the frozen arrays a state carries (their own types)."""
+    from tailsitter.control.registry import build_policy
+    from tailsitter.scenario import load_scenario
+    from tailsitter.state import VehicleState
+
+    compiled()
+    zero, upright = np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0])
+    state = VehicleState(0.0, zero, zero, upright, zero, 0.0, 0.0, 0.0, 0.0, 0.0)
+    for name in ("fig4_hover", "attitude_recovery"):
+        scenario = load_scenario(name)
+        policy = build_policy(scenario, scenario.vehicle_params())
+        if type(policy) in POLICIES:
+            policy.act(0.0, state)
+
+
 class CompiledFlight:
     """One vehicle's ticks flown by the compiled loop; build with :meth:`attach`."""
 

@@ -15,7 +15,7 @@ from tailsitter.control import native_hover
 from tailsitter.control.native_hover import CompiledHover
 from tailsitter.plant.simulator import DivergenceError
 from tailsitter.recording.log import FlightLog
-from tailsitter.runner import FlightEnded, SafetyMonitor, build_flight, fly, log_names
+from tailsitter.runner import FlightEnded, SafetyMonitor, build_flight, fly, log_names, run
 from tailsitter.scenario import load_scenario
 
 if not native_hover.blas_agrees():
@@ -230,3 +230,16 @@ def test_random_starts_are_the_python_loop_bit_for_bit(case: int) -> None:
     compiled, how_c = _flown(sets, compiled=True, name=name)
     assert how_c == how_p
     assert _same(python, compiled)
+
+
+def test_warming_compiles_what_the_flights_call() -> None:
+    """After warm_caches() (what a sweep does before starting its workers), flying fig4_hover
+    and attitude_recovery compiles nothing more: the kernels of the types the flights use are
+    the ones warmed (so workers only ever load a complete cache)."""
+    compiled_flight.warm_caches()
+    kernels = (compiled_flight.fly_ticks, native_hover.hover_act, native_hover.attitude_hold_act)
+    before = [len(k.signatures) for k in kernels]
+    assert all(before)
+    for name in ("fig4_hover", "attitude_recovery"):
+        run(load_scenario(name, ["simulation.duration_s=0.5"]), None)
+    assert [len(k.signatures) for k in kernels] == before

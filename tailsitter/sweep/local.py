@@ -32,6 +32,7 @@ from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection, wait
 from multiprocessing.process import BaseProcess
 
+from tailsitter.compiled_flight import warm_caches
 from tailsitter.scenario import Scenario
 from tailsitter.sweep.sampling import Job
 from tailsitter.sweep.work import Fly, Outcome, Task, after_failure, chunked, death, one_line, run_chunk
@@ -65,6 +66,7 @@ class LocalBackend:
             for chunk in chunks:
                 deliver(self.fly(base, chunk, self.threads))
             return 0
+        warm_caches()  # the workers then load numba's cache whole, never while it is written
         _Pool(base, self.fly, self.threads, self.workers).run([Task(tuple(c)) for c in chunks], deliver)
         return 0
 
