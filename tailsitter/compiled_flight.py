@@ -52,6 +52,7 @@ from tailsitter.control import native_hover
 from tailsitter.control.native_hover import CompiledAttitudeHold, CompiledHover
 from tailsitter.control.policy import substeps
 from tailsitter.plant import native
+from tailsitter.plant.callback import HOVER_LOAD_NAMES
 from tailsitter.plant.model import NATIVE_NUMERIC_NAME
 from tailsitter.plant.simulator import Simulator
 from tailsitter.recording.log import COMMAND_COLUMNS, STATE_COLUMNS, FlightLog
@@ -62,7 +63,6 @@ from tailsitter.state import Command
 # edit here (tests/test_compiled_flight.py says when it is out of date), so no stale kernel loads.
 KERNEL_SOURCES = ("control/native_hover.py", "plant/native.py", "recording/log.py")
 KERNEL_SOURCES_SHA256 = "4a10cadc446639b82e3e58ade5b996a52aab0562bf4a99bab945471d2f9b264b"
-LOAD_COLUMNS = ("elevon_left_fz_n", "elevon_right_fz_n", "rudder_fy_n")  # HoverAeroCallback.loads
 # The policies the loop flies (idx[I_POLICY]) and their log layouts.
 HOVER, ATTITUDE_HOLD = 0, 1
 POLICIES: dict[type, tuple[int, tuple[str, ...]]] = {
@@ -453,7 +453,7 @@ class CompiledFlight:
         sources that are not the pinned ones."""
         if sim.aero != "hover" or sim.backend != "native" or type(policy) not in POLICIES:
             return False
-        if log.names != STATE_COLUMNS + COMMAND_COLUMNS + POLICIES[type(policy)][1] + LOAD_COLUMNS:
+        if log.names != STATE_COLUMNS + COMMAND_COLUMNS + POLICIES[type(policy)][1] + HOVER_LOAD_NAMES:
             return False
         if not _sources_pinned():
             return False  # a kernel cached from other sources could load: fly the Python loop

@@ -54,6 +54,11 @@ def apply_body_wrench(
     xfrc[5] = r20 * mx + r21 * my + r22 * mz
 
 
+# The names of HoverAeroCallback.loads(), in its order: the left and right elevon normal forces
+# and the rudder side force, body frame, N (also the log's columns and the display's arrows).
+HOVER_LOAD_NAMES = ("elevon_left_fz_n", "elevon_right_fz_n", "rudder_fy_n")
+
+
 class HoverAeroCallback:
     """The paper's hover model (Sec. II): elevon and rudder loads in the propeller slipstream.
 
@@ -107,7 +112,7 @@ class HoverAeroCallback:
             q[self._right],
             q[self._rudder],
         )
-        return {"elevon_left_fz_n": fzl, "elevon_right_fz_n": fzr, "rudder_fy_n": fy}
+        return dict(zip(HOVER_LOAD_NAMES, (fzl, fzr, fy), strict=True))
 
 
 Vec3 = tuple[float, float, float]

@@ -34,7 +34,7 @@ from tailsitter.aero.sections import SectionCurves, section_curves
 from tailsitter.aero.segments import SegmentModel
 from tailsitter.params import VehicleParams
 from tailsitter.plant import native, native_full
-from tailsitter.plant.callback import FullEnvelopeCallback, HoverAeroCallback
+from tailsitter.plant.callback import HOVER_LOAD_NAMES, FullEnvelopeCallback, HoverAeroCallback
 from tailsitter.plant.mjcb import ChainedCallback, NativeCallback, installed, suspended
 from tailsitter.plant.model import FOOT_RADIUS_M, build_model
 from tailsitter.state import Command, InitialState, VehicleState
@@ -311,10 +311,11 @@ class Simulator:
         """Where :meth:`surface_loads` act (body frame, m) and the names of their x, y, z forces."""
         if isinstance(self._callback, HoverAeroCallback):
             m = self.model
+            left, right, rudder = HOVER_LOAD_NAMES
             return (
-                (tuple(m.site("elevon_left_load").pos), (None, None, "elevon_left_fz_n")),
-                (tuple(m.site("elevon_right_load").pos), (None, None, "elevon_right_fz_n")),
-                (tuple(m.site("rudder_load").pos), (None, "rudder_fy_n", None)),
+                (tuple(m.site("elevon_left_load").pos), (None, None, left)),
+                (tuple(m.site("elevon_right_load").pos), (None, None, right)),
+                (tuple(m.site("rudder_load").pos), (None, rudder, None)),
             )
         if isinstance(self._callback, FullEnvelopeCallback):
             return tuple(
