@@ -19,13 +19,15 @@ from tailsitter.aero import native_strips
 from tailsitter.aero.sections import section_curves
 from tailsitter.aero.segments import SegmentModel
 from tailsitter.aero.trim import steady_flights, trim_level_flight
+from tailsitter.errors import InputError
 from tailsitter.paths import Climb, Hover, LongitudinalPath, Transition, figure7_path
 from tailsitter.planning import cache, ilqr
 from tailsitter.planning import pitch_plane as pp
 from tailsitter.planning.plan import Plan, TrackerWeights
-from tailsitter.planning.problem import TransitionWindow, transition_windows
-from tailsitter.planning.settings import PlannerSettings
+from tailsitter.planning.problem import TransitionWindow, build_problem, transition_windows
+from tailsitter.planning.settings import BackStall, PlannerSettings
 from tailsitter.plant.simulator import Simulator
+from tailsitter.scenario import load_scenario
 from tailsitter.state import Command, InitialState
 
 DT = 0.1  # the test double integrator's knot, s
@@ -274,11 +276,43 @@ def test_the_fingerprint_follows_vehicle_path_and_settings(
         key(path=other_path),
         key(section={"sections": "naca0012", "reynolds": 1.6e5}),
         key(settings=dataclasses.replace(settings, aileron_reserve=0.2)),
+        key(settings=dataclasses.replace(settings, transition_back=BackStall(stall_alpha_deg=7.0))),
         key(tracker=dataclasses.replace(tracker, position=10.0)),
         key(control_s=0.02),
     }
     assert base not in changed
-    assert len(changed) == 6
+    assert len(changed) == 7
+
+
+def test_a_transition_back_has_its_own_stall_terms(
+    pogo: tuple[vehicle.VehicleParams, SegmentModel, pp.PitchPlane],
+) -> None:
+    """The tip-over's problem carries the planner's stall terms, the transition back's its
+    own (``[controller.planner.transition_back]``, see BackStall for why): the angle in
+    radians, the fading speeds, the weight per knot (the cost is per second)."""
+    _, _, model = pogo
+    settings = PlannerSettings(transition_back=BackStall(stall_alpha_deg=7.5, stall_weight=3.0e5))
+    tip_over, back = transition_windows(figure7_path(), settings)
+    dt = settings.knot_s
+    for window, (alpha_deg, weight, speeds) in (
+        (tip_over, (9.0, 5000.0, (4.0, 7.0))),
+        (back, (7.5, 3.0e5, (3.0, 5.0))),
+    ):
+        stall = build_problem(model, figure7_path(), window, settings).stall
+        assert stall[3] == pytest.approx(math.radians(alpha_deg), rel=1e-15)
+        assert (stall[4], stall[5]) == speeds
+        assert stall[6] == pytest.approx(weight * dt, rel=1e-15)
+
+
+def test_the_transition_backs_stall_terms_are_checked_in_a_scenario() -> None:
+    scenario = load_scenario(
+        "fig7_transition_6dof", ["controller.planner.transition_back.stall_alpha_deg=7.0"]
+    )
+    assert scenario.controller.planner.transition_back.stall_alpha_deg == 7.0
+    with pytest.raises(InputError, match=r"controller\.planner\.transition_back\.stall_speeds_m_s"):
+        load_scenario(
+            "fig7_transition_6dof", ["controller.planner.transition_back.stall_speeds_m_s=[5.0, 3.0]"]
+        )
 
 
 def _tiny_plan() -> Plan:

@@ -141,17 +141,9 @@ def build_problem(
     weights[-1, : pp.PHYSICAL] += settings.end_weight
     # The commands' rates: (step / dt)^2 per second, over the knot's dt.
     control_weights = np.full((n, pp.N_CONTROL), settings.command_rate_weight / dt)
-    low, high = settings.stall_speeds_m_s
+    stall_alpha_deg, stall_weight, (low, high) = settings.stall_terms(window.forward)
     stall = np.array(
-        [
-            pp.PITCH,
-            pp.X_DOT,
-            pp.Z_DOT,
-            math.radians(settings.stall_alpha_deg),
-            low,
-            high,
-            settings.stall_weight * dt,
-        ]
+        [pp.PITCH, pp.X_DOT, pp.Z_DOT, math.radians(stall_alpha_deg), low, high, stall_weight * dt]
     )
     elevator = model.elevator_limit_rad * (1.0 - settings.aileron_reserve)
     bounds = ilqr.Bounds(

@@ -8,6 +8,33 @@ from tailsitter import schema
 
 
 @dataclasses.dataclass(frozen=True)
+class BackStall:
+    """The transitions back's own stall penalty (``[controller.planner.transition_back]``; the
+    keys mean what the planner's keys of the same names mean).
+
+    Why a transition back gets its own: it slows on the wing with the thrust near idle, so
+    where its wing stalls nothing but the free stream is left over the elevons. In 6-DOF a
+    stalled wing departs in roll (the wing going down meets more angle of attack and loses
+    lift: the roll damping changes sign), faster than the aileron of an idle jet can catch it:
+    planned at the stall's edge, the zoom of the transition back rolled off at 9-11 m/s and
+    crashed (``tests/test_transition_planned.py`` flies it). So here the penalty is nearly a
+    hard bound, a degree inside the regimes' 9 deg, from lower speeds. A tip-over crosses the
+    stall at full thrust, in the jet, in well under a second, and keeps the planner's terms.
+    """
+
+    stall_alpha_deg: float = schema.spec(8.0, gt=0.0, lt=90.0)
+    stall_weight: float = schema.spec(1.0e6, ge=0.0)
+    stall_speeds_m_s: tuple[float, float] = schema.spec((3.0, 5.0), ge=0.0)
+
+    def __post_init__(self) -> None:
+        from tailsitter.errors import FieldError
+
+        low, high = self.stall_speeds_m_s
+        if low >= high:
+            raise FieldError("stall_speeds_m_s", "expected the lower speed first")
+
+
+@dataclasses.dataclass(frozen=True)
 class PlannerSettings:
     """How a transition is planned (``tailsitter/planning``), every number with its unit.
 
@@ -25,8 +52,9 @@ class PlannerSettings:
     (rad/s)^2, ``command_rate_weight`` per (unit/s)^2 of each command's rate (the smoothness;
     the elevator's in rad/s), ``stall_weight`` per rad^2 of the wing's angle of attack past
     ``stall_alpha_deg`` (faded in between ``stall_speeds_m_s``: where its dynamic pressure
-    matters), and ``end_weight`` on every physical state's distance to the steady flight at
-    the window's end. ``iterations`` and ``tolerance`` stop each solve; ``minimax_rounds``
+    matters; these are the tip-overs', ``transition_back`` holds the transitions back's:
+    :class:`BackStall`), and ``end_weight`` on every physical state's distance to the steady
+    flight at the window's end. ``iterations`` and ``tolerance`` stop each solve; ``minimax_rounds``
     re-weigh the position cost toward the largest errors (each round ``minimax_power`` on the
     error's share of the largest) so that the plan's worst error, not only its mean, comes
     down. ``guide_weights``: the starting guess's pitch guide, its weight per rad^2 in the
@@ -55,6 +83,7 @@ class PlannerSettings:
     minimax_rounds: int = schema.spec(4, ge=0, le=50)
     minimax_power: float = schema.spec(6.0, ge=2.0, le=20.0)
     guide_weights: tuple[float, ...] = (2000.0, 200.0, 20.0, 2.0, 0.0)
+    transition_back: BackStall = BackStall()
 
     def __post_init__(self) -> None:
         from tailsitter.errors import FieldError
@@ -66,3 +95,9 @@ class PlannerSettings:
             raise FieldError("stall_speeds_m_s", "expected the lower speed first")
         if any(w < 0.0 for w in self.guide_weights):
             raise FieldError("guide_weights", "expected weights >= 0")
+
+    def stall_terms(self, forward: bool) -> tuple[float, float, tuple[float, float]]:
+        """The stall penalty of a tip-over (``forward``) or a transition back: its angle, deg,
+        its weight, per rad^2 per s, and the speeds it fades in between, m/s."""
+        terms = self if forward else self.transition_back
+        return terms.stall_alpha_deg, terms.stall_weight, terms.stall_speeds_m_s
