@@ -453,3 +453,71 @@ def test_the_small_solve_is_gaussian_elimination() -> None:
     h = rng.normal(size=(5, 5)) + 5.0 * np.eye(5)
     rhs = rng.normal(size=(5, 3))
     assert np.allclose(ilqr.lin_solve(h, rhs), np.linalg.solve(h, rhs), rtol=1e-12, atol=1e-14)
+
+
+def _knot_states(model: pp.PitchPlane) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """States that move every mode: cruise pitched up and rotating, pitched up harder with both
+    commands stepping, and nose high at 3 m/s in the corridor's gap (the elevator ramping)."""
+    cases = []
+    for pitch, rate, steps in ((0.05, 0.3, (0.0, -0.02)), (0.6, 1.0, (0.05, -0.2))):
+        s = model.steady(10.0, 0.0, 0.1)
+        s[pp.PITCH] += pitch
+        s[pp.PITCH_RATE] = rate
+        cases.append((s, np.array(steps)))
+    s = model.steady(0.0, 0.5 * math.pi, 0.5 * math.pi)
+    s[pp.X_DOT], s[pp.PITCH], s[pp.PITCH_RATE] = 3.0, 1.1, -0.5
+    s[pp.ELEVATOR], s[pp.ELEVATOR_CMD] = 0.25, 0.3
+    cases.append((s, np.array([0.1, 0.1])))
+    return cases
+
+
+def test_a_rollouts_jacobians_need_not_evaluate_the_knot_again(
+    pogo: tuple[vehicle.VehicleParams, SegmentModel, pp.PitchPlane],
+) -> None:
+    """Forward differences around a rollout take each knot's value from the next state
+    (``rolled_out``): the same bits as evaluating it again."""
+    _, _, model = pogo
+    s, _ = _knot_states(model)[0]
+    us = np.tile(np.array([0.01, -0.005]), (12, 1))
+    xs = np.zeros((13, pp.N_STATE))
+    ilqr.rollout(pp.knot, model.dynamics, s, us, xs)
+    again = [
+        (np.zeros((12, pp.N_STATE, pp.N_STATE)), np.zeros((12, pp.N_STATE, pp.N_CONTROL))) for _ in range(2)
+    ]
+    ilqr.linearize(pp.knot, model.dynamics, xs, us, *again[0], False)
+    ilqr.linearize(pp.knot, model.dynamics, xs, us, *again[1], True)
+    for first, second in zip(again[0], again[1], strict=True):
+        assert first.view(np.uint64).tolist() == second.view(np.uint64).tolist()
+
+
+def test_a_rollout_is_abandoned_only_past_its_limit(
+    pogo: tuple[vehicle.VehicleParams, SegmentModel, pp.PitchPlane],
+) -> None:
+    """The line search's rollout stops once its partial cost passes the limit, and only then:
+    a limit a millionth below the rollout's whole cost abandons it, one a millionth above (or
+    infinite) lets it finish with the same states (every term of J is at least zero, so the
+    partial cost never exceeds the whole)."""
+    _, _, model = pogo
+    settings = PlannerSettings()
+    cost, bounds, start, n = _hop_problem(model, settings)
+    arrays = (cost.reference, cost.weights, cost.control_weights, cost.soft, cost.stall)
+    xs = np.tile(start, (n + 1, 1))
+    us = np.zeros((n, 2))
+    feedforward = np.full((n, 2), 0.01)
+    gains = np.zeros((n, 2, pp.N_STATE))
+
+    def roll(limit: float) -> tuple[bool, NDArray[np.float64], NDArray[np.float64]]:
+        new_xs, new_us = np.zeros_like(xs), np.zeros_like(us)
+        done = ilqr.forward(
+            pp.knot, model.dynamics, start, xs, us, feedforward, gains, 1.0, *bounds.arrays(),
+            new_xs, new_us, *arrays, limit,
+        )  # fmt: skip
+        return bool(done), new_xs, new_us
+
+    done, whole_xs, whole_us = roll(math.inf)
+    assert done
+    whole = ilqr.total_cost(whole_xs, whole_us, *arrays)
+    assert not roll(whole * (1.0 - 1e-6))[0]
+    done, again, _ = roll(whole * (1.0 + 1e-6))
+    assert done
+    assert again.view(np.uint64).tolist() == whole_xs.view(np.uint64).tolist()

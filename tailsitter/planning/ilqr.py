@@ -20,8 +20,16 @@ knot's box QP exactly (for up to three controls, by trying every face of the box
 feedback only in the free controls; the forward pass rolls the nonlinear map out with that
 feedback and a line search on the feed-forward; a Levenberg-Marquardt term ``mu`` on ``Quu``
 grows on a failed step. Derivatives of the knot map are forward differences (one knot per
-state and control), computed for all knots in parallel; every knot writes only its own rows,
-so the result does not depend on the threads' timing.
+state and control; around a rollout the unperturbed knot is the next state, not evaluated
+again), or the model's own ``jacobian`` where it has one; computed for all knots in
+parallel, every knot writing only its own rows, so the result does not depend on the
+threads' timing.
+
+Two shortcuts that leave every bit of the result as it was: a rejected step keeps the
+trajectory, so its linearisation is reused (the next pass changes only ``mu``); and a line
+search's rollout is abandoned once the cost of its knots so far passes the bar the step must
+get under (the cost is a sum of terms that are never negative, so the verdict is already
+known). Together they take a third off a plan (``benchmarks/bench_planning.py``).
 
 A start from a trajectory that the controls do not produce (``feasible=False``) takes the
 first forward pass with no feed-forward: the states are then the nonlinear rollout of the
@@ -41,11 +49,10 @@ from numpy.typing import NDArray
 
 _njit = numba.njit(cache=False, fastmath=False, error_model="numpy", nogil=True)
 LINE_SEARCH = (1.0, 0.5, 0.25, 0.1, 0.05, 0.02, 0.01)
-FD_STEP = float(
-    __import__("os").environ.get("FD_STEP", "1e-7")
-)  # relative forward-difference step of the knot map's derivatives
+FD_STEP = 1e-7  # relative forward-difference step of the knot map's derivatives
 MU_MIN, MU_MAX = 1e-9, 1e10
 ARMIJO = 1e-4  # a step must reduce the cost by this fraction of the reduction it predicted
+ABANDON_MARGIN = 1e-9  # relative: a rollout is abandoned once its partial cost is this far past the bar
 
 # Small dense linear algebra written out: every sum in one fixed order, so that a plan is the
 # same bits on every CPU (numba's ``@`` and ``np.linalg`` call the BLAS and LAPACK, whose
@@ -346,13 +353,19 @@ def linearize(
     us: NDArray[np.float64],
     a: NDArray[np.float64],
     b: NDArray[np.float64],
+    rolled_out: bool = False,
 ) -> None:
-    """The knot map's Jacobians at every knot, by forward differences, into ``a`` and ``b``."""
+    """The knot map's Jacobians at every knot, by forward differences, into ``a`` and ``b``.
+    ``rolled_out``: ``xs`` is the rollout of ``us`` (then ``xs[k+1]`` is the knot's value, not
+    evaluated again)."""
     n_knots, m = us.shape
     n = xs.shape[1]
     for k in numba.prange(n_knots):
         f0, f1 = np.empty(n), np.empty(n)
-        knot(xs[k], us[k], dynamics, f0)
+        if rolled_out:
+            f0[:] = xs[k + 1]
+        else:
+            knot(xs[k], us[k], dynamics, f0)
         for j in range(n + m):
             x, u = xs[k].copy(), us[k].copy()
             if j < n:
@@ -368,6 +381,21 @@ def linearize(
                     a[k, i, j] = slope
                 else:
                     b[k, i, j - n] = slope
+
+
+@numba.njit(cache=False, fastmath=False, error_model="numpy", nogil=True, parallel=True)  # type: ignore[untyped-decorator]
+def linearize_with(
+    jacobian: Any,
+    dynamics: Any,
+    xs: NDArray[np.float64],
+    us: NDArray[np.float64],
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+) -> None:
+    """The knot map's Jacobians at every knot by the model's own ``jacobian(x, u, dynamics,
+    a_k, b_k)``, into ``a`` and ``b``."""
+    for k in numba.prange(us.shape[0]):
+        jacobian(xs[k], us[k], dynamics, a[k], b[k])
 
 
 @_njit  # type: ignore[untyped-decorator]
@@ -461,11 +489,21 @@ def forward(
     step: NDArray[np.float64],
     new_xs: NDArray[np.float64],
     new_us: NDArray[np.float64],
+    reference: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    control_weights: NDArray[np.float64],
+    soft: NDArray[np.float64],
+    stall: NDArray[np.float64],
+    limit: float,
 ) -> bool:
     """The nonlinear rollout of ``us + alpha k + K (x - xs)``, clamped to the box; False if
-    it left the finite numbers."""
+    it left the finite numbers, or once the cost of the knots rolled out so far exceeds
+    ``limit`` (every term of J is at least zero, so the rest cannot bring it back: the line
+    search's verdict on that step is known, and the rest of its rollout is not needed)."""
     n_knots, m = us.shape
     n = xs.shape[1]
+    gx, hxx = np.zeros(n), np.zeros((n, n))
+    so_far = 0.0
     new_xs[0] = x0
     for k in range(n_knots):
         u = us[k] + alpha * feedforward[k] + mat_vec(gains[k], new_xs[k] - xs[k])
@@ -477,6 +515,14 @@ def forward(
         for i in range(n):
             if not math.isfinite(new_xs[k + 1, i]):
                 return False
+        for i in range(m):
+            so_far += control_weights[k, i] * u[i] * u[i]
+        for i in range(n):
+            e = new_xs[k + 1, i] - reference[k + 1, i]
+            so_far += weights[k + 1, i] * e * e
+        so_far += hinges(new_xs[k + 1], soft, stall, gx, hxx)
+        if so_far > limit:
+            return False
     return True
 
 
@@ -493,6 +539,8 @@ def solve(
     tolerance: float = 1e-6,
     feasible: bool = True,
     progress: Callable[[int, float], None] | None = None,
+    jacobian: Callable[..., None] | None = None,
+    final_gains: bool = True,
 ) -> Solution:
     """Minimise the cost from the guess ``(states, controls)`` (see the module notes).
 
@@ -500,6 +548,10 @@ def solve(
     out again here); otherwise the first pass makes them so. Stops when an accepted step
     lowers the cost by less than ``tolerance`` of it, when ``mu`` exceeds its bound, or after
     ``iterations``. ``progress(iteration, cost)`` is called after each iteration.
+    ``jacobian(x, u, dynamics, a_k, b_k)``: the knot map's Jacobians (numba-compiled), if the
+    model has its own; else forward differences of ``knot``. ``final_gains``: the feedback
+    gains of the final trajectory (one more linearisation); else NaN (a continuation's
+    intermediate solve needs only its trajectory).
     """
     xs = np.array(states, dtype=np.float64)
     us = np.array(controls, dtype=np.float64)
@@ -508,6 +560,7 @@ def solve(
     n = xs.shape[1]
     arrays = (cost.reference, cost.weights, cost.control_weights, cost.soft, cost.stall)
     box = bounds.arrays()
+    rolled_out = feasible  # xs is the rollout of us
     if feasible:
         rollout(knot, dynamics, x0, us, xs)
         current = total_cost(xs, us, *arrays)
@@ -519,19 +572,36 @@ def solve(
     mu = 1e-6
     history: list[float] = []
     stopped = "iterations"
+
+    def linearise() -> None:
+        if jacobian is None:
+            linearize(knot, dynamics, xs, us, a, b, rolled_out)
+        else:
+            linearize_with(jacobian, dynamics, xs, us, a, b)
+
+    moved = True  # the trajectory moved since the last linearisation (a rejected step keeps it)
     for iteration in range(iterations):
-        linearize(knot, dynamics, xs, us, a, b)
+        if moved:
+            linearise()
         d1, d2 = backward(xs, us, *arrays, a, b, mu, *box, feedforward, gains)
         accepted, trial = False, current
         for alpha in (0.0,) if math.isinf(current) else LINE_SEARCH:
-            if not forward(knot, dynamics, x0, xs, us, feedforward, gains, alpha, *box, new_xs, new_us):
+            predicted = -(alpha * d1 + alpha * alpha * d2)
+            # A step is accepted below min(current, current - ARMIJO predicted); a rollout
+            # whose partial cost passes that (with a margin far above the sums' rounding,
+            # n eps of J) is abandoned: the same verdict, the same bits.
+            limit = min(current, current - ARMIJO * predicted) * (1.0 + ABANDON_MARGIN)
+            if not forward(
+                knot, dynamics, x0, xs, us, feedforward, gains, alpha, *box, new_xs, new_us, *arrays, limit
+            ):
                 continue
             trial = total_cost(new_xs, new_us, *arrays)
-            predicted = -(alpha * d1 + alpha * alpha * d2)
             if math.isinf(current) or (trial < current and current - trial > ARMIJO * predicted):
                 accepted = True
                 break
+        moved = accepted
         if accepted:
+            rolled_out = True
             gain = (current - trial) / current if math.isfinite(current) else 1.0
             xs, new_xs = new_xs, xs
             us, new_us = new_us, us
@@ -551,8 +621,12 @@ def solve(
     if math.isinf(current):
         raise ValueError("the first rollout left the finite numbers")
     # The gains of the final trajectory (the last backward pass was around the previous one).
-    linearize(knot, dynamics, xs, us, a, b)
-    backward(xs, us, *arrays, a, b, MU_MIN, *box, feedforward, gains)
+    if not final_gains:
+        gains[:] = math.nan
+    else:
+        if moved:
+            linearise()
+        backward(xs, us, *arrays, a, b, MU_MIN, *box, feedforward, gains)
     return Solution(xs, us, gains, current, tuple(history), stopped)
 
 

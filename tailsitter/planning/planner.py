@@ -111,6 +111,7 @@ def solve_transition(
             tolerance=settings.tolerance,
             feasible=feasible,
             progress=tick,
+            final_gains=False,  # the tracker's gains come from plan.tracking_gains
         )
         states, controls, feasible = solution.states, solution.controls, True
         stages.append((stage, len(solution.history), solution.cost, solution.stopped))
