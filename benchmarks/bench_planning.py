@@ -3,7 +3,8 @@
 - Planning: the tip-over of ``fig7_transition_6dof`` (and, with ``--back``, the transition
   back, whose starting guess flies today's policy on the pitch-plane model first), no cache,
   numba held to one thread (``NUMBA_NUM_THREADS=1`` must be set before numba is imported:
-  this script sets it), the compile timed apart (warmed on a small problem first).
+  this script sets it), the compile timed apart (warmed on a small problem first); then the
+  same plans again, from the cache (issue 18's target: 60 s a transition, cached after).
 - The tracker: the trajectory policy's ``act()`` timed in flight inside the tip-over's window,
   planned against dashed (the same ticks of the same 6-DOF flight time), both shown per
   physics step as ratios against a bare ``mj_step`` measured in the same run.
@@ -21,6 +22,7 @@ import argparse
 import dataclasses
 import tempfile
 import time
+from typing import Literal
 
 from bench_full_envelope import _TimedPolicy
 from bench_hover_callback import hover_trim, mj_step_seconds
@@ -49,7 +51,10 @@ def main() -> None:
     parser.add_argument("--back", action="store_true", help="plan the transition back too")
     args = parser.parse_args()
     base = load_scenario("fig7_transition_6dof")
-    planned = dataclasses.replace(base, controller=dataclasses.replace(base.controller, transition="planned"))
+    back: Literal["dash", "planned"] = "planned" if args.back else "dash"
+    planned = dataclasses.replace(
+        base, controller=dataclasses.replace(base.controller, transition="planned", transition_back=back)
+    )
     params = planned.vehicle_params()
     with tempfile.TemporaryDirectory() as cache:
         os.environ["TAILSITTER_CACHE_DIR"] = cache
@@ -73,14 +78,21 @@ def main() -> None:
         plans = transition_plans(planned, params, use_cache=True, progress=progress)
         total = time.perf_counter() - began
         for plan in plans:
-            if plan.window.forward or args.back:
-                ex, ez = plan.predicted_errors_m()
-                print(
-                    f"planning {plan.window.name} ({plan.start_s:g}-{plan.end_s:g} s): "
-                    f"{plan.info['planning_s']:.1f} s on one core (compile {compile_s:.1f} s apart); "
-                    f"predicted worst |x| {ex:.2f} m, |z| {ez:.2f} m"
-                )
+            ex, ez = plan.predicted_errors_m()
+            print(
+                f"planning {plan.window.name} ({plan.start_s:g}-{plan.end_s:g} s): "
+                f"{plan.info['planning_s']:.1f} s on one core (compile {compile_s:.1f} s apart); "
+                f"predicted worst |x| {ex:.2f} m, |z| {ez:.2f} m"
+            )
         print(f"all transitions: {total:.1f} s")
+        began = time.perf_counter()
+        again = transition_plans(planned, params, use_cache=True)
+        cached = time.perf_counter() - began
+        assert all(plan.info.get("from_cache") for plan in again)
+        print(f"all transitions again, from the cache: {cached:.2f} s")
+        for plan in plans:
+            stages = ", ".join(f"{name} {n}" for name, n, _, _ in plan.info["stages"])
+            print(f"  {plan.window.name}'s accepted iterations per stage: {stages}")
         section = section_curves("naca0012")
         command, initial, _ = hover_trim(params)
         sim = Simulator(params, aero="none", section=section, initial=initial)
