@@ -21,9 +21,8 @@ feedback only in the free controls; the forward pass rolls the nonlinear map out
 feedback and a line search on the feed-forward; a Levenberg-Marquardt term ``mu`` on ``Quu``
 grows on a failed step. Derivatives of the knot map are forward differences (one knot per
 state and control; around a rollout the unperturbed knot is the next state, not evaluated
-again), or the model's own ``jacobian`` where it has one; computed for all knots in
-parallel, every knot writing only its own rows, so the result does not depend on the
-threads' timing.
+again), computed for all knots in parallel, every knot writing only its own rows, so the
+result does not depend on the threads' timing.
 
 Two shortcuts that leave every bit of the result as it was: a rejected step keeps the
 trajectory, so its linearisation is reused (the next pass changes only ``mu``); and a line
@@ -383,21 +382,6 @@ def linearize(
                     b[k, i, j - n] = slope
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy", nogil=True, parallel=True)  # type: ignore[untyped-decorator]
-def linearize_with(
-    jacobian: Any,
-    dynamics: Any,
-    xs: NDArray[np.float64],
-    us: NDArray[np.float64],
-    a: NDArray[np.float64],
-    b: NDArray[np.float64],
-) -> None:
-    """The knot map's Jacobians at every knot by the model's own ``jacobian(x, u, dynamics,
-    a_k, b_k)``, into ``a`` and ``b``."""
-    for k in numba.prange(us.shape[0]):
-        jacobian(xs[k], us[k], dynamics, a[k], b[k])
-
-
 @_njit  # type: ignore[untyped-decorator]
 def backward(
     xs: NDArray[np.float64],
@@ -539,7 +523,6 @@ def solve(
     tolerance: float = 1e-6,
     feasible: bool = True,
     progress: Callable[[int, float], None] | None = None,
-    jacobian: Callable[..., None] | None = None,
     final_gains: bool = True,
 ) -> Solution:
     """Minimise the cost from the guess ``(states, controls)`` (see the module notes).
@@ -548,8 +531,7 @@ def solve(
     out again here); otherwise the first pass makes them so. Stops when an accepted step
     lowers the cost by less than ``tolerance`` of it, when ``mu`` exceeds its bound, or after
     ``iterations``. ``progress(iteration, cost)`` is called after each iteration.
-    ``jacobian(x, u, dynamics, a_k, b_k)``: the knot map's Jacobians (numba-compiled), if the
-    model has its own; else forward differences of ``knot``. ``final_gains``: the feedback
+    ``final_gains``: the feedback
     gains of the final trajectory (one more linearisation); else NaN (a continuation's
     intermediate solve needs only its trajectory).
     """
@@ -573,16 +555,10 @@ def solve(
     history: list[float] = []
     stopped = "iterations"
 
-    def linearise() -> None:
-        if jacobian is None:
-            linearize(knot, dynamics, xs, us, a, b, rolled_out)
-        else:
-            linearize_with(jacobian, dynamics, xs, us, a, b)
-
     moved = True  # the trajectory moved since the last linearisation (a rejected step keeps it)
     for iteration in range(iterations):
         if moved:
-            linearise()
+            linearize(knot, dynamics, xs, us, a, b, rolled_out)
         d1, d2 = backward(xs, us, *arrays, a, b, mu, *box, feedforward, gains)
         accepted, trial = False, current
         for alpha in (0.0,) if math.isinf(current) else LINE_SEARCH:
@@ -625,7 +601,7 @@ def solve(
         gains[:] = math.nan
     else:
         if moved:
-            linearise()
+            linearize(knot, dynamics, xs, us, a, b, rolled_out)
         backward(xs, us, *arrays, a, b, MU_MIN, *box, feedforward, gains)
     return Solution(xs, us, gains, current, tuple(history), stopped)
 
