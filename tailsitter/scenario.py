@@ -88,7 +88,8 @@ The schema, table by table (every key optional unless marked required)::
     [controller.planner.transition_back]  # the transitions back's own stall terms (BackStall)
     stall_alpha_deg = 8.0, stall_weight = 1e6, stall_speeds_m_s = [3.0, 5.0]
     [controller.tracker]           # the planned tracker's LQR weights (tailsitter/planning/plan.py)
-    position = 20.0, velocity = 4.0, pitch = 40.0, pitch_rate = 1.0, thrust = 20.0, elevator = 10.0
+    position = 20.0, velocity = 4.0, pitch = 40.0, pitch_rate = 1.0, thrust = 20.0, elevator = 10.0,
+    smoothing_s = 0.25, alpha = 1e4, alpha_speeds_m_s = [4.0, 6.0]   # alpha: tip-overs only
 
     [wind]                         # moving air (aero = "full" only); tailsitter/wind.py
     speed_6m_m_s = 2.0             # mean wind at 6 m (the standard's W20), blowing from ...

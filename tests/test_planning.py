@@ -23,7 +23,7 @@ from tailsitter.errors import InputError
 from tailsitter.paths import Climb, Hover, LongitudinalPath, Transition, figure7_path
 from tailsitter.planning import cache, ilqr
 from tailsitter.planning import pitch_plane as pp
-from tailsitter.planning.plan import Plan, TrackerWeights
+from tailsitter.planning.plan import Plan, TrackerWeights, alpha_forms, tracking_gains
 from tailsitter.planning.problem import TransitionWindow, build_problem, transition_windows
 from tailsitter.planning.settings import BackStall, PlannerSettings
 from tailsitter.plant.simulator import Simulator
@@ -442,7 +442,11 @@ def test_the_tracker_riccati_reaches_the_infinite_horizon_gain() -> None:
     b = 0.1 * rng.normal(size=(4, 2))
     q, r = np.diag([1.0, 2.0, 0.5, 0.1]), np.diag([0.3, 0.7])
     ticks = 3000
-    gains = ilqr.lqr_gains(np.tile(a, (ticks, 1, 1)), np.tile(b, (ticks, 1, 1)), q, r, q)
+
+    def tiled(m: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.tile(m, (ticks, 1, 1))
+
+    gains = ilqr.lqr_gains(tiled(a), tiled(b), tiled(q), r, q)
     p = solve_discrete_are(a, b, q, r)
     stationary = -np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
     assert np.allclose(gains[0], stationary, rtol=1e-9, atol=1e-12)
@@ -521,3 +525,56 @@ def test_a_rollout_is_abandoned_only_past_its_limit(
     done, again, _ = roll(whole * (1.0 + 1e-6))
     assert done
     assert again.view(np.uint64).tolist() == whole_xs.view(np.uint64).tolist()
+
+
+def _alpha(s: NDArray[np.float64]) -> float:
+    return float(s[pp.PITCH] - math.atan2(s[pp.Z_DOT], s[pp.X_DOT]))
+
+
+def test_the_angle_of_attack_form_is_the_squared_change_of_the_angle() -> None:
+    """e' F e = f (alpha(x + e) - alpha(x))^2 to first order, alpha = theta - atan2(z', x')
+    differenced directly (errors of 1e-6: the second-order remainder is 1e-6 of the term);
+    the fade f the smoothstep of the speed between 4 and 6 m/s: 0 at 3 m/s, 1/2 at 5 m/s
+    (the smoothstep's midpoint), 1 at 7 m/s; and nothing on the position, the lags' states."""
+    rng = np.random.default_rng(7)
+    for speed, fade in ((3.0, 0.0), (5.0, 0.5), (7.0, 1.0)):
+        s = np.zeros(pp.N_STATE)
+        s[pp.X_DOT], s[pp.Z_DOT], s[pp.PITCH] = speed * math.cos(-0.1), speed * math.sin(-0.1), 0.05
+        (form,) = alpha_forms(s[np.newaxis], (4.0, 6.0))
+        for _ in range(5):
+            e = np.zeros(pp.N_STATE)
+            e[: pp.PHYSICAL] = 1e-6 * rng.normal(size=pp.PHYSICAL)
+            change = _alpha(s + e) - _alpha(s)
+            expected = fade * change * change
+            physical = e[: pp.PHYSICAL]
+            assert float(physical @ form @ physical) == pytest.approx(expected, rel=1e-4, abs=1e-30)
+        untouched = [pp.X, pp.Z, pp.PITCH_RATE, pp.THRUST, pp.ELEVATOR]
+        assert not form[untouched].any()
+        assert not form[:, untouched].any()
+
+
+def test_only_a_tip_overs_tracker_weighs_the_angle_of_attack(
+    pogo: tuple[vehicle.VehicleParams, SegmentModel, pp.PitchPlane],
+) -> None:
+    """In level flight at 8 m/s (the wing-borne end of a tip-over, or the start of a
+    transition back): a transition back's gains are those without the angle-of-attack weight,
+    bit for bit (TrackerWeights says why), a tip-over's are not. Without the weight the tracker
+    answers a plant below the plan by pitching up and taking thrust off (trading speed for
+    height: at the stall's edge, a stall); with it, by adding thrust, and pitching up less."""
+    _, _, model = pogo
+    glide = model.steady(8.0, 0.0, 0.1)
+    knots = np.tile(glide, (21, 1))
+    controls = np.zeros((20, pp.N_CONTROL))
+    weights = TrackerWeights()
+
+    def gains(w: TrackerWeights, forward: bool) -> NDArray[np.float64]:
+        return tracking_gains(model, knots, controls, 0.05, 0.01, w, forward)[1]
+
+    without = gains(dataclasses.replace(weights, alpha=0.0), True)
+    back = gains(weights, False)
+    tip_over = gains(weights, True)
+    assert back.view(np.uint64).tolist() == without.view(np.uint64).tolist()
+    assert not np.array_equal(tip_over, without)
+    # command += K (x - x_plan): below the plan (a negative height error), at the window's start.
+    assert without[0, 0, pp.Z] > 0.0 > tip_over[0, 0, pp.Z]  # thrust: off without, on with it
+    assert without[0, 1, pp.Z] > tip_over[0, 1, pp.Z] > 0.0  # elevator: nose up (negative), less

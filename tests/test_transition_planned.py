@@ -135,13 +135,25 @@ def test_both_planned_transitions_fly_closer_to_the_path_and_land(plans: tuple[P
         assert max(errors[key]) <= 0.5, (key, errors[key])
 
 
-def test_the_planned_tip_over_holds_a_lighter_plant(tip_over: Plan) -> None:
-    """The nominal plan on a plant 10% lighter (the plan's thrust then lifts it above the
-    path), flown through the tip-over and 37 s of the cruise: it stays in the air on the wing
-    (status ok), the tip-over within the issue's 1.5 m under model error (measured 0.75 /
-    0.63 m). The heavier plant and the weaker propeller are not held: the plan flies the dash
-    at full thrust and leaves them no margin (docs/planning.md)."""
-    _, result = _fly(["model_error.overrides.mass.mass_kg=0.315"], duration_s=140.0)
+@pytest.mark.parametrize(
+    "error",
+    [
+        "model_error.overrides.mass.mass_kg=0.315",
+        "model_error.overrides.mass.mass_kg=0.385",
+        "model_error.overrides.propeller.thrust_coefficient=0.0945",
+    ],
+    ids=["mass_minus_10pct", "mass_plus_10pct", "thrust_coefficient_minus_10pct"],
+)
+def test_the_planned_tip_over_holds_a_plant_off_the_model(tip_over: Plan, error: str) -> None:
+    """The nominal plan on a plant 10% lighter, 10% heavier, or with a propeller 10% weaker
+    (``[model_error]``: the planner and the tracker keep the nominal vehicle), flown through
+    the tip-over and 37 s of the cruise: it stays in the air on the wing (status ok), the
+    tip-over within the issue's 1.5 m under model error (measured 0.75 / 0.60, 1.42 / 0.90 and
+    0.76 / 0.34 m). The heavier plant and the weaker propeller crashed at 99.7 and 100.6 s
+    before the tracker weighed the angle of attack (TrackerWeights.alpha): after the dash they
+    sank below the plan and the tracker, holding the pitch, pulled the wing into the stall.
+    The transition back does not hold them yet (docs/planning.md)."""
+    _, result = _fly([error], duration_s=140.0)
     assert result.status == "ok", result.message
     x, z = _segments(result.summary)["transition@87"]
     assert x <= 1.5, x

@@ -52,7 +52,7 @@ def plan_window(
     model = PitchPlane.from_vehicle(params, aero, settings.knot_s, settings.substeps)
     solved = solve_transition(model, path, window, settings, progress, flight)
     nominal, gains = tracking_gains(
-        model, solved.states, solved.controls, settings.knot_s, control_s, tracker
+        model, solved.states, solved.controls, settings.knot_s, control_s, tracker, window.forward
     )
     times = solved.problem.times_s
     control_times = times[0] + control_s * np.arange(nominal.shape[0])

@@ -615,8 +615,9 @@ def lqr_gains(
     terminal: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """The finite-horizon discrete LQR's gains ``u_k = K_k x_k`` of ``x_{k+1} = A_k x_k + B_k u_k``
-    with the stage cost ``x'Qx + u'Ru`` and ``x_N' P x_N``: the Riccati recursion backward,
-    ``K = -(R + B'PB)^-1 B'PA``, ``P = Q + K'RK + (A + BK)' P (A + BK)`` (the Joseph form)."""
+    with the stage cost ``x_k'Q_k x_k + u'Ru`` (``q``: one ``Q_k`` per tick) and ``x_N' P x_N``:
+    the Riccati recursion backward, ``K = -(R + B'PB)^-1 B'PA``, ``P = Q_k + K'RK + (A + BK)' P
+    (A + BK)`` (the Joseph form)."""
     ticks, n, m = b.shape
     gains = np.zeros((ticks, m, n))
     p = terminal.copy()
@@ -625,6 +626,6 @@ def lqr_gains(
         gain = -lin_solve(r + tmat_mul(b[k], pb), tmat_mul(pb, a[k]))
         gains[k] = gain
         closed = a[k] + mat_mul(b[k], gain)
-        p = q + tmat_mul(gain, mat_mul(r, gain)) + tmat_mul(closed, mat_mul(p, closed))
+        p = q[k] + tmat_mul(gain, mat_mul(r, gain)) + tmat_mul(closed, mat_mul(p, closed))
         p = 0.5 * (p + p.T)
     return gains

@@ -34,7 +34,17 @@ class TrackerWeights:
     """The tracker's LQR weights, per second: on the position (per m^2), velocity (per
     (m/s)^2), pitch (per rad^2) and pitch rate (per (rad/s)^2) errors, and on the two commands
     (per thrust fraction^2 and per rad^2 of elevator); ``smoothing_s``: the window the plant's
-    linearisation is averaged over before the Riccati recursion (see :func:`_moving_average`)."""
+    linearisation is averaged over before the Riccati recursion (see :func:`_moving_average`).
+
+    ``alpha``: a tip-over's weight on the wing's angle-of-attack error (per rad^2), faded in
+    on the smoothstep between ``alpha_speeds_m_s`` of the plan's airspeed. Why: after its dash
+    a tip-over glides on at idle thrust a degree short of the stall, and the other weights
+    hold the *pitch*; a plant 10% heavier (or a propeller 10% weaker) then sinks below the
+    plan, the pitch held nose up adds angle of attack, and the wing stalls (measured: 9 deg to
+    24 deg in 0.4 s, a crash at 99.7 s on fig7_transition_6dof). Weighing the angle of attack
+    makes the tracker answer a sinking plant with thrust instead (docs/planning.md). Not on a
+    transition back: it decelerates at idle thrust, where a held angle of attack leaves
+    nothing to hold the height with (with 1e4 the nominal flight left the path by 45 m)."""
 
     position: float = schema.spec(20.0, ge=0.0)
     velocity: float = schema.spec(4.0, ge=0.0)
@@ -43,6 +53,15 @@ class TrackerWeights:
     thrust: float = schema.spec(20.0, gt=0.0)
     elevator: float = schema.spec(10.0, gt=0.0)
     smoothing_s: float = schema.spec(0.25, ge=0.0, le=5.0)
+    alpha: float = schema.spec(1.0e4, ge=0.0)
+    alpha_speeds_m_s: tuple[float, float] = schema.spec((4.0, 6.0), ge=0.0)
+
+    def __post_init__(self) -> None:
+        from tailsitter.errors import FieldError
+
+        low, high = self.alpha_speeds_m_s
+        if low >= high:
+            raise FieldError("alpha_speeds_m_s", "expected the lower speed first")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -135,8 +154,10 @@ def tracking_gains(
     knot_s: float,
     control_s: float,
     weights: TrackerWeights,
+    forward: bool = True,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The nominal at the control period and its LQR gains (see the module notes)."""
+    """The nominal at the control period and its LQR gains (see the module notes); ``forward``:
+    a tip-over (its angle-of-attack weight, :class:`TrackerWeights`)."""
     per_knot = round(knot_s / control_s)
     if abs(per_knot * control_s - knot_s) > 1e-9 * knot_s:
         raise ValueError(f"the control period {control_s:g} s must divide the knot {knot_s:g} s")
@@ -156,15 +177,39 @@ def tracking_gains(
     n = pp.PHYSICAL
     commands = [pp.THRUST_CMD, pp.ELEVATOR_CMD]
     w = weights
-    q = np.diag([w.position, w.position, w.velocity, w.velocity, w.pitch, w.pitch_rate, 0.0, 0.0]) * control_s
+    diagonal = np.diag([w.position, w.position, w.velocity, w.velocity, w.pitch, w.pitch_rate, 0.0, 0.0])
+    q = np.repeat(diagonal[np.newaxis] * control_s, ticks, axis=0)
+    if forward and w.alpha > 0.0:
+        q += w.alpha * control_s * alpha_forms(nominal[:ticks], w.alpha_speeds_m_s)
     r = np.diag([w.thrust, w.elevator]) * control_s
-    terminal = q / control_s  # a second's worth at the end: the steady flight the window ends in
+    terminal = diagonal.copy()  # a second's worth at the end: the steady flight the window ends in
     physical = np.ascontiguousarray(a[:, :n, :n])
     inputs = np.ascontiguousarray(a[:, :n, commands])
     gains = np.zeros((ticks + 1, pp.N_CONTROL, n))
     gains[:ticks] = ilqr.lqr_gains(physical, inputs, q, r, terminal)
     gains[ticks] = gains[ticks - 1]
     return nominal, gains
+
+
+def alpha_forms(states: NDArray[np.float64], speeds_m_s: tuple[float, float]) -> NDArray[np.float64]:
+    """Per state, the quadratic form ``f g g'`` over the physical states whose value at an error
+    ``e`` is ``f (d alpha)^2``: ``g`` the angle of attack's gradient ``alpha = theta -
+    atan2(z', x')`` (1 on the pitch, ``z'/V^2`` on x', ``-x'/V^2`` on z', per rad), ``f`` the
+    smoothstep of the airspeed between ``speeds_m_s`` (0 below, 1 above)."""
+    low, high = speeds_m_s
+    n = pp.PHYSICAL
+    out = np.zeros((states.shape[0], n, n))
+    for k, s in enumerate(states):
+        vx, vz = float(s[pp.X_DOT]), float(s[pp.Z_DOT])
+        v2 = vx * vx + vz * vz
+        u = min(max((math.sqrt(v2) - low) / (high - low), 0.0), 1.0)
+        fade = u * u * (3.0 - 2.0 * u)
+        if fade == 0.0:
+            continue
+        g = np.zeros(n)
+        g[pp.PITCH], g[pp.X_DOT], g[pp.Z_DOT] = 1.0, vz / v2, -vx / v2
+        out[k] = fade * np.outer(g, g)
+    return out
 
 
 def _moving_average(values: NDArray[np.float64], width: int) -> NDArray[np.float64]:
