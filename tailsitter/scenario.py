@@ -85,8 +85,8 @@ The schema, table by table (every key optional unless marked required)::
     transition_back = "dash"       # its transitions back, likewise (default: as transition)
     [controller.planner]           # how "planned" plans (tailsitter/planning/settings.py says each key)
     aileron_reserve = 0.1, knot_s = 0.05, position_weight = 20.0, ...
-    [controller.planner.transition_back]  # the transitions back's own stall terms (BackStall)
-    stall_alpha_deg = 8.0, stall_weight = 1e6, stall_speeds_m_s = [3.0, 5.0]
+    [controller.planner.transition_back]  # the transitions back's own terms (BackTerms)
+    stall_alpha_deg = 8.0, stall_weight = 1e6, stall_speeds_m_s = [3.0, 5.0], command_rate_weight = 10.0
     [controller.tracker]           # the planned tracker's LQR weights (tailsitter/planning/plan.py)
     position = 20.0, velocity = 4.0, pitch = 40.0, pitch_rate = 1.0, thrust = 20.0, elevator = 10.0,
     smoothing_s = 0.25, alpha = 1e4, alpha_speeds_m_s = [4.0, 6.0]   # alpha: tip-overs only

@@ -25,7 +25,7 @@ from tailsitter.planning import cache, ilqr
 from tailsitter.planning import pitch_plane as pp
 from tailsitter.planning.plan import Plan, TrackerWeights, alpha_forms, tracking_gains
 from tailsitter.planning.problem import TransitionWindow, build_problem, transition_windows
-from tailsitter.planning.settings import BackStall, PlannerSettings
+from tailsitter.planning.settings import BackTerms, PlannerSettings
 from tailsitter.plant.simulator import Simulator
 from tailsitter.scenario import load_scenario
 from tailsitter.state import Command, InitialState
@@ -276,7 +276,7 @@ def test_the_fingerprint_follows_vehicle_path_and_settings(
         key(path=other_path),
         key(section={"sections": "naca0012", "reynolds": 1.6e5}),
         key(settings=dataclasses.replace(settings, aileron_reserve=0.2)),
-        key(settings=dataclasses.replace(settings, transition_back=BackStall(stall_alpha_deg=7.0))),
+        key(settings=dataclasses.replace(settings, transition_back=BackTerms(stall_alpha_deg=7.0))),
         key(tracker=dataclasses.replace(tracker, position=10.0)),
         key(control_s=0.02),
     }
@@ -288,10 +288,10 @@ def test_a_transition_back_has_its_own_stall_terms(
     pogo: tuple[vehicle.VehicleParams, SegmentModel, pp.PitchPlane],
 ) -> None:
     """The tip-over's problem carries the planner's stall terms, the transition back's its
-    own (``[controller.planner.transition_back]``, see BackStall for why): the angle in
+    own (``[controller.planner.transition_back]``, see BackTerms for why): the angle in
     radians, the fading speeds, the weight per knot (the cost is per second)."""
     _, _, model = pogo
-    settings = PlannerSettings(transition_back=BackStall(stall_alpha_deg=7.5, stall_weight=3.0e5))
+    settings = PlannerSettings(transition_back=BackTerms(stall_alpha_deg=7.5, stall_weight=3.0e5))
     tip_over, back = transition_windows(figure7_path(), settings)
     dt = settings.knot_s
     for window, (alpha_deg, weight, speeds) in (

@@ -10,18 +10,24 @@ flight here reuses them.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 import pytest
 
+from tailsitter import runner
+from tailsitter.control.policy import Policy
 from tailsitter.planning import pitch_plane as pp
 from tailsitter.planning.plan import Plan
+from tailsitter.plant.simulator import Simulator
 from tailsitter.policies import transition_plans
 from tailsitter.runner import run
 from tailsitter.scenario import Scenario, load_scenario
+from tailsitter.state import Command, VehicleState
 
 PLANNED = ['controller.transition="planned"']
 
@@ -92,10 +98,10 @@ def test_the_transition_back_keeps_its_wing_below_the_stall(plans: tuple[Plan, P
     """The transition back's wing below 9 deg of angle of attack wherever its stall term is
     fully weighted (faster than the upper fading speed, 5 m/s; the angle from the plan's own
     pitch and velocity). The term is a steep penalty from 8 deg, not a hard bound: the plan
-    passes it by 0.68 deg at 171.9 s, where the position cost pulls hardest (measured 8.68
-    deg). 9 deg is the wing-borne regime's limit, which the dash's zoom holds in 6-DOF; with
-    the tip-over's stall terms the plan flew its zoom at 10.4 deg, and the flight rolled off
-    (BackStall)."""
+    passes it by 0.38 deg in its second zoom, where the position cost pulls hardest (measured
+    8.38 deg). 9 deg is the wing-borne regime's limit, which the dash's zoom holds in 6-DOF;
+    with the tip-over's stall terms the plan flew its zoom at 10.4 deg, and the flight rolled
+    off (BackTerms)."""
     s = plans[1].knot_states
     speed = np.hypot(s[:, pp.X_DOT], s[:, pp.Z_DOT])
     alpha = s[:, pp.PITCH] - np.arctan2(s[:, pp.Z_DOT], s[:, pp.X_DOT])
@@ -109,20 +115,21 @@ def test_both_planned_transitions_fly_closer_to_the_path_and_land(plans: tuple[P
     (transition back; tests/test_transition_6dof.py):
 
     - the tip-over within the issue's 1.0 m in x (measured 0.73 m) and 0.6 m in z (measured
-      0.51 m: the issue's 0.5 m is missed by a centimetre);
-    - the transition back within 3.5 m in x (measured 3.39 m: the issue's 3.0 m is missed,
-      the plan itself predicts 3.37 m with the wing kept below its stall) and the issue's
-      5.0 m in z (measured 2.96 m), the hover after it within the same bounds (0.53 / 0.12 m);
-    - each flown within 0.1 m of its plan's prediction (measured: the same within 3 cm, the
-      TVLQR holding both plans);
-    - the climb, the cruise, the pull-up and the descent within the issue's 0.5 m;
+      0.52 m: the issue's 0.5 m is missed by 2 cm);
+    - the transition back within the issue's 3.0 / 5.0 m (measured 2.23 / 2.03 m; 3.39 /
+      2.96 m with the tip-over's command-rate weight, BackTerms), the hover after it within
+      the same bounds (measured 0.49 / 0.56 m);
+    - each flown within 0.1 m of its plan's prediction (measured: within 1 cm, the TVLQR
+      holding both plans);
+    - the climb, the cruise, the pull-up and the descent within the issue's 0.5 m (the
+      pull-up 0.39 / 0.36 m: the transition back's window starts 3 s before it);
     - it lands standing (status ok: no crash, no hard touchdown)."""
     _, result = _fly([])
     assert result.status == "ok", result.message
     errors = _segments(result.summary)
     for key, plan, (bound_x, bound_z) in (
         ("transition@87", plans[0], (1.0, 0.6)),
-        ("transition_back@167", plans[1], (3.5, 5.0)),
+        ("transition_back@167", plans[1], (3.0, 5.0)),
     ):
         x, z = errors[key]
         predicted_x, predicted_z = plan.predicted_errors_m()  # over the plan's whole window
@@ -160,15 +167,80 @@ def test_the_planned_tip_over_holds_a_plant_off_the_model(tip_over: Plan, error:
     assert z <= 1.5, z
 
 
+class _Kicked:
+    """The policy, with the plant kicked once at ``time_s``: its velocity along the path's
+    heading by ``speed_m_s`` and its attitude pitched nose up (toward the path's heading) by
+    ``pitch_rad``, in MuJoCo's own state (qvel, qpos), so that the flight goes on from there."""
+
+    def __init__(
+        self, policy: Policy, sim: Simulator, time_s: float, kick: tuple[float, float], heading_rad: float
+    ):
+        self._policy, self._sim, self._at, self._kick = policy, sim, time_s, kick
+        self._along = np.array([math.sin(heading_rad), math.cos(heading_rad), 0.0])  # ENU
+        self._axis = np.array([math.cos(heading_rad), -math.sin(heading_rad), 0.0])  # along x up
+        self._done = False
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._policy, name)
+
+    def reset(self) -> None:
+        self._done = False
+        self._policy.reset()
+
+    def act(self, time_s: float, state: VehicleState) -> Command:
+        if not self._done and time_s >= self._at - 1e-9:
+            self._done = True
+            d, h = self._sim.data, self._sim.handles
+            speed, pitch = self._kick
+            d.qvel[h.root_qvel : h.root_qvel + 3] += speed * self._along
+            turn, attitude = np.zeros(4), np.zeros(4)
+            mujoco.mju_axisAngle2Quat(turn, self._axis, pitch)
+            mujoco.mju_mulQuat(attitude, turn, d.qpos[h.root_qpos + 3 : h.root_qpos + 7].copy())
+            d.qpos[h.root_qpos + 3 : h.root_qpos + 7] = attitude
+            mujoco.mj_forward(self._sim.model, d)
+        return self._policy.act(time_s, state)
+
+
+@pytest.mark.parametrize("speed", [0.3, -0.3], ids=["faster", "slower"])
+@pytest.mark.parametrize("pitch_deg", [2.0, -2.0], ids=["nose_up", "nose_down"])
+def test_the_planned_tip_over_holds_a_start_off_the_plan(
+    tip_over: Plan, monkeypatch: pytest.MonkeyPatch, speed: float, pitch_deg: float
+) -> None:
+    """The plant kicked at the tip-over's start (87 s) by +-0.3 m/s along the path and +-2
+    deg of pitch, flown into the cruise: it stays in the air (status ok) with the tip-over
+    within the issue's 1.5 m (measured 0.73 / 0.52 m in all four: the TVLQR of the nose-high
+    phase absorbs the kick in the 7 s before the dash; the kick is seen, pitch and speed
+    moving by the amounts given, in the recorded columns)."""
+    build = runner.build_flight
+
+    def kicked(scenario: Scenario, params: Any) -> tuple[Simulator, Any]:
+        sim, policy = build(scenario, params)
+        heading = math.radians(scenario.reference.path_heading_deg)
+        return sim, _Kicked(policy, sim, 87.0, (speed, math.radians(pitch_deg)), heading)
+
+    monkeypatch.setattr(runner, "build_flight", kicked)
+    _, result = _fly([], duration_s=140.0)
+    assert result.status == "ok", result.message
+    columns = result.columns
+    i = int(np.searchsorted(columns["time_s"], 87.0))
+    assert columns["pitch_rad"][i + 1] - columns["pitch_rad"][i - 1] == pytest.approx(
+        math.radians(pitch_deg), abs=math.radians(0.1)
+    )
+    assert columns["v_north_m_s"][i + 1] - columns["v_north_m_s"][i - 1] == pytest.approx(speed, abs=0.03)
+    x, z = _segments(result.summary)["transition@87"]
+    assert x <= 1.5, x
+    assert z <= 1.5, z
+
+
 def test_a_path_it_was_not_tuned_on_is_planned_too(plan_cache: Path) -> None:
     """transition_fast_6dof (an 8 s tip-over to 12 m/s, a 6 s transition back), both planned
     with the same settings (no constant chosen for the path) into this module's cache, against
     the dash's (tests/test_transition_second_path.py):
 
     - the tip-over within 1.0 / 0.8 m (measured 0.84 / 0.68 m; the dash 1.73 / 1.20 m);
-    - the transition back within 1.8 / 3.0 m (measured 1.64 / 2.65 m; the dash 1.57 / 8.28 m:
-      the plan gives up 7 cm of x for 5.6 m of z) and the hover after it within 1.0 m
-      (measured 0.35 / 0.45 m; the dash 0.74 / 6.88 m);
+    - the transition back within the dash's 1.57 m in x and 2.5 m in z (measured 1.15 /
+      1.94 m; the dash 1.57 / 8.28 m) and the hover after it within 1.0 m (measured 0.51 /
+      0.38 m; the dash 0.74 / 6.88 m);
     - it lands standing (status ok)."""
     result = run(load_scenario("transition_fast_6dof", PLANNED), out_dir=None)
     assert result.status == "ok", result.message
@@ -177,7 +249,7 @@ def test_a_path_it_was_not_tuned_on_is_planned_too(plan_cache: Path) -> None:
     assert x <= 1.0, x
     assert z <= 0.8, z
     (back,) = (v for k, v in errors.items() if k.startswith("transition_back@"))
-    assert back[0] <= 1.8, back
-    assert back[1] <= 3.0, back
+    assert back[0] <= 1.57, back
+    assert back[1] <= 2.5, back
     (after,) = (v for k, v in errors.items() if k.startswith("hover@9"))
     assert max(after) <= 1.0, after

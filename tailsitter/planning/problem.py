@@ -140,7 +140,7 @@ def build_problem(
     weights[:, pp.PITCH_RATE] = settings.pitch_rate_weight * dt
     weights[-1, : pp.PHYSICAL] += settings.end_weight
     # The commands' rates: (step / dt)^2 per second, over the knot's dt.
-    control_weights = np.full((n, pp.N_CONTROL), settings.command_rate_weight / dt)
+    control_weights = np.full((n, pp.N_CONTROL), settings.command_rate_terms(window.forward) / dt)
     stall_alpha_deg, stall_weight, (low, high) = settings.stall_terms(window.forward)
     stall = np.array(
         [pp.PITCH, pp.X_DOT, pp.Z_DOT, math.radians(stall_alpha_deg), low, high, stall_weight * dt]

@@ -8,23 +8,30 @@ from tailsitter import schema
 
 
 @dataclasses.dataclass(frozen=True)
-class BackStall:
-    """The transitions back's own stall penalty (``[controller.planner.transition_back]``; the
+class BackTerms:
+    """The transitions back's own cost terms (``[controller.planner.transition_back]``; the
     keys mean what the planner's keys of the same names mean).
 
-    Why a transition back gets its own: it slows on the wing with the thrust near idle, so
-    where its wing stalls nothing but the free stream is left over the elevons. In 6-DOF a
-    stalled wing departs in roll (the wing going down meets more angle of attack and loses
-    lift: the roll damping changes sign), faster than the aileron of an idle jet can catch it:
-    planned at the stall's edge, the zoom of the transition back rolled off at 9-11 m/s and
-    crashed (``tests/test_transition_planned.py`` flies it). So here the penalty is nearly a
-    hard bound, a degree inside the regimes' 9 deg, from lower speeds. A tip-over crosses the
-    stall at full thrust, in the jet, in well under a second, and keeps the planner's terms.
+    The stall penalty. Why a transition back gets its own: it slows on the wing with the
+    thrust near idle, so where its wing stalls nothing but the free stream is left over the
+    elevons. In 6-DOF a stalled wing departs in roll (the wing going down meets more angle of
+    attack and loses lift: the roll damping changes sign), faster than the aileron of an idle
+    jet can catch it: planned at the stall's edge, the zoom of the transition back rolled off
+    at 9-11 m/s and crashed (``tests/test_transition_planned.py`` flies it). So here the
+    penalty is nearly a hard bound, a degree inside the regimes' 9 deg, from lower speeds. A
+    tip-over crosses the stall at full thrust, in the jet, in well under a second, and keeps
+    the planner's terms.
+
+    The commands' smoothness, ``command_rate_weight``: with the tip-over's 2.0 the transition
+    back's plan stepped its elevator by 0.3 rad within 0.1 s and pulsed the thrust, and on
+    fig7 it flew 3.39 / 2.96 m off the path; with 10, 2.23 / 2.03 m (docs/planning.md). The
+    tip-over keeps 2.0: with 10 it finds another optimum, 15.8 m off.
     """
 
     stall_alpha_deg: float = schema.spec(8.0, gt=0.0, lt=90.0)
     stall_weight: float = schema.spec(1.0e6, ge=0.0)
     stall_speeds_m_s: tuple[float, float] = schema.spec((3.0, 5.0), ge=0.0)
+    command_rate_weight: float = schema.spec(10.0, ge=0.0)
 
     def __post_init__(self) -> None:
         from tailsitter.errors import FieldError
@@ -53,8 +60,9 @@ class PlannerSettings:
     the elevator's in rad/s), ``stall_weight`` per rad^2 of the wing's angle of attack past
     ``stall_alpha_deg`` (faded in between ``stall_speeds_m_s``: where its dynamic pressure
     matters; these are the tip-overs', ``transition_back`` holds the transitions back's:
-    :class:`BackStall`), and ``end_weight`` on every physical state's distance to the steady
-    flight at the window's end. ``iterations`` and ``tolerance`` stop each solve; ``minimax_rounds``
+    :class:`BackTerms`, with their own ``command_rate_weight``), and ``end_weight`` on every
+    physical state's distance to the steady flight at the window's end. ``iterations`` and
+    ``tolerance`` stop each solve; ``minimax_rounds``
     re-weigh the position cost toward the largest errors (each round ``minimax_power`` on the
     error's share of the largest) so that the plan's worst error, not only its mean, comes
     down. ``guide_weights``: the starting guess's pitch guide, its weight per rad^2 in the
@@ -83,7 +91,7 @@ class PlannerSettings:
     minimax_rounds: int = schema.spec(4, ge=0, le=50)
     minimax_power: float = schema.spec(6.0, ge=2.0, le=20.0)
     guide_weights: tuple[float, ...] = (2000.0, 200.0, 20.0, 2.0, 0.0)
-    transition_back: BackStall = BackStall()
+    transition_back: BackTerms = BackTerms()
 
     def __post_init__(self) -> None:
         from tailsitter.errors import FieldError
@@ -101,3 +109,8 @@ class PlannerSettings:
         its weight, per rad^2 per s, and the speeds it fades in between, m/s."""
         terms = self if forward else self.transition_back
         return terms.stall_alpha_deg, terms.stall_weight, terms.stall_speeds_m_s
+
+    def command_rate_terms(self, forward: bool) -> float:
+        """The weight on the commands' rates of a tip-over (``forward``) or a transition back,
+        per (unit/s)^2 per s."""
+        return self.command_rate_weight if forward else self.transition_back.command_rate_weight
