@@ -203,33 +203,44 @@ class _Kicked:
 
 @pytest.mark.parametrize("speed", [0.3, -0.3], ids=["faster", "slower"])
 @pytest.mark.parametrize("pitch_deg", [2.0, -2.0], ids=["nose_up", "nose_down"])
-def test_the_planned_tip_over_holds_a_start_off_the_plan(
-    tip_over: Plan, monkeypatch: pytest.MonkeyPatch, speed: float, pitch_deg: float
+@pytest.mark.parametrize("segment", ["transition@87", "transition_back@167"])
+def test_a_planned_transition_holds_a_start_off_the_plan(
+    plans: tuple[Plan, Plan], monkeypatch: pytest.MonkeyPatch, segment: str, speed: float, pitch_deg: float
 ) -> None:
-    """The plant kicked at the tip-over's start (87 s) by +-0.3 m/s along the path and +-2
-    deg of pitch, flown into the cruise: it stays in the air (status ok) with the tip-over
-    within the issue's 1.5 m (measured 0.73 / 0.52 m in all four: the TVLQR of the nose-high
-    phase absorbs the kick in the 7 s before the dash; the kick is seen, pitch and speed
-    moving by the amounts given, in the recorded columns)."""
+    """The plant kicked at a transition's start (87 s, 167 s) by +-0.3 m/s along the path and
+    +-2 deg of pitch (the kick is seen in the recorded columns, pitch and speed moving by the
+    amounts given): it stays in the air, the tip-over within the issue's 1.5 m (flown into the
+    cruise), the transition back and the hover after it within 3.0 / 5.0 m and landing
+    standing (the whole flight). Measured: the same figures as unkicked in all eight, 0.73 /
+    0.52 m and 2.23 / 2.03 m; the TVLQR absorbs the kick before the dash (7 s later) and the
+    zoom (2 s later)."""
+    name, start = segment.split("@")
+    kick_s = float(start)
     build = runner.build_flight
 
     def kicked(scenario: Scenario, params: Any) -> tuple[Simulator, Any]:
         sim, policy = build(scenario, params)
         heading = math.radians(scenario.reference.path_heading_deg)
-        return sim, _Kicked(policy, sim, 87.0, (speed, math.radians(pitch_deg)), heading)
+        return sim, _Kicked(policy, sim, kick_s, (speed, math.radians(pitch_deg)), heading)
 
     monkeypatch.setattr(runner, "build_flight", kicked)
-    _, result = _fly([], duration_s=140.0)
-    assert result.status == "ok", result.message
+    _, result = _fly([], duration_s=140.0 if name == "transition" else None)
+    assert result.status == "ok", result.message  # the whole flight: landed standing
     columns = result.columns
-    i = int(np.searchsorted(columns["time_s"], 87.0))
+    i = int(np.searchsorted(columns["time_s"], kick_s))
     assert columns["pitch_rad"][i + 1] - columns["pitch_rad"][i - 1] == pytest.approx(
         math.radians(pitch_deg), abs=math.radians(0.1)
     )
     assert columns["v_north_m_s"][i + 1] - columns["v_north_m_s"][i - 1] == pytest.approx(speed, abs=0.03)
-    x, z = _segments(result.summary)["transition@87"]
-    assert x <= 1.5, x
-    assert z <= 1.5, z
+    errors = _segments(result.summary)
+    x, z = errors[segment]
+    if name == "transition":
+        assert x <= 1.5, x
+        assert z <= 1.5, z
+    else:
+        for x, z in (errors[segment], errors["hover@177"]):
+            assert x <= 3.0, x
+            assert z <= 5.0, z
 
 
 def test_a_path_it_was_not_tuned_on_is_planned_too(plan_cache: Path) -> None:
