@@ -248,6 +248,7 @@ def _trajectory(scenario: Scenario, params: VehicleParams) -> Policy:
         pitch_rate_limit_rad_s=math.inf if t.pitch_rate_limit_rad_s is None else t.pitch_rate_limit_rad_s,
         power=power,
         plans=transition_plans(scenario, params) if strip else (),
+        tracker=c.tracker,
     )
     if c.inner == "indi":
         # INDI behind the model loop's call (TrajectoryController builds its own attitude loop:

@@ -282,6 +282,12 @@ def test_the_fingerprint_follows_vehicle_path_and_settings(
     }
     assert base not in changed
     assert len(changed) == 7
+    # The tracker's tick-only keys (the takeover, the stall guard) shape no plan and no gain.
+    tick_only = dataclasses.replace(
+        tracker, takeover_s=0.0, stall_guard_deg=12.0, stall_guard_speeds_m_s=(3.0, 4.0), stall_guard_gain=0.0
+    )
+    assert key(tracker=tick_only) == base
+    assert set(TrackerWeights.TICK_ONLY) < {f.name for f in dataclasses.fields(TrackerWeights)}
 
 
 def test_a_transition_back_has_its_own_stall_terms(
@@ -406,14 +412,58 @@ def test_the_tracker_is_the_plan_plus_its_gain_times_the_error() -> None:
     from tailsitter.control.planned import PlanTracker
 
     plan = _tiny_plan()
-    tracker = PlanTracker(plan, elevator_limit_rad=10.0)
+    abrupt = TrackerWeights(takeover_s=0.0)  # no fading of the first tick's error (next test)
+    tracker = PlanTracker(plan, elevator_limit_rad=10.0, weights=abrupt)
     i = plan.tick(1.0)
     nominal = plan.nominal[i]
     out = tracker.command(1.0, nominal[: pp.PHYSICAL] + 0.3)
     assert out.thrust_fraction == min(nominal[pp.THRUST_CMD] + 0.8, 1.0)
     assert out.elevator_rad == pytest.approx(nominal[pp.ELEVATOR_CMD] + 0.8, rel=1e-15)
-    clamped = PlanTracker(plan, elevator_limit_rad=0.5).command(1.0, nominal[: pp.PHYSICAL] + 0.3)
-    assert clamped.elevator_rad == 0.5
+    clamped = PlanTracker(plan, elevator_limit_rad=0.5, weights=abrupt)
+    assert clamped.command(1.0, nominal[: pp.PHYSICAL] + 0.3).elevator_rad == 0.5
+
+
+def test_the_takeover_is_bumpless() -> None:
+    """The error met at the first tick fades out with ``takeover_s`` (1 s): at that tick the
+    commands are the plan's own, a second later the same 0.3 error moves each command by
+    0.8 (1 - 1/e) (the gains of 1/3 on eight states, as above), and after reset() the next
+    tick is a takeover again."""
+    from tailsitter.control.planned import PlanTracker
+
+    plan = _tiny_plan()
+    tracker = PlanTracker(plan, elevator_limit_rad=10.0)
+    assert TrackerWeights().takeover_s == 1.0  # the default this test flies
+    first = plan.nominal[plan.tick(1.0)]
+    out = tracker.command(1.0, first[: pp.PHYSICAL] + 0.3)
+    assert out.elevator_rad == first[pp.ELEVATOR_CMD]
+    later = plan.nominal[plan.tick(2.0)]
+    out = tracker.command(2.0, later[: pp.PHYSICAL] + 0.3)
+    assert out.elevator_rad == pytest.approx(later[pp.ELEVATOR_CMD] + 0.8 * (1.0 - math.exp(-1.0)), rel=1e-14)
+    tracker.reset()
+    assert tracker.command(2.0, later[: pp.PHYSICAL] + 0.3).elevator_rad == later[pp.ELEVATOR_CMD]
+
+
+@pytest.mark.parametrize(
+    ("speed", "alpha_deg", "fade"),
+    [(8.0, 12.0, 1.0), (6.0, 12.0, 0.5), (8.0, 8.5, 0.0), (4.0, 30.0, 0.0)],
+)
+def test_the_stall_guard_noses_a_transition_back_down(speed: float, alpha_deg: float, fade: float) -> None:
+    """On a transition back the angle of attack past the guard's 9 deg, times its gain of 4
+    and the smoothstep of the airspeed between 5 and 7 m/s (1 at 8 m/s, 1/2 at 6, 0 at 4), is
+    added to the pitch error: with the gains of 1/3, the elevator moves by 4 fade (alpha - 9
+    deg) / 3 against the same state on a tip-over, which has no guard. Level flight, so the
+    angle of attack is the pitch."""
+    from tailsitter.control.planned import PlanTracker
+
+    abrupt = TrackerWeights(takeover_s=0.0)
+    tip_over = _tiny_plan()
+    back = dataclasses.replace(tip_over, window=dataclasses.replace(tip_over.window, forward=False))
+    state = tip_over.nominal[tip_over.tick(1.0)][: pp.PHYSICAL].copy()
+    state[pp.X_DOT], state[pp.Z_DOT], state[pp.PITCH] = speed, 0.0, math.radians(alpha_deg)
+    forward = PlanTracker(tip_over, 10.0, abrupt).command(1.0, state).elevator_rad
+    guarded = PlanTracker(back, 10.0, abrupt).command(1.0, state).elevator_rad
+    expected = 4.0 * fade * math.radians(alpha_deg - 9.0) / 3.0
+    assert guarded - forward == pytest.approx(expected, rel=1e-12, abs=1e-15)
 
 
 def test_pitch_first_mixing_serves_the_elevator_within_the_throw() -> None:

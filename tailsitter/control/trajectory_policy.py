@@ -47,7 +47,7 @@ from tailsitter.control.transition_plan import BranchTable, CorridorReference, p
 from tailsitter.params import VehicleParams
 from tailsitter.paths import LongitudinalPath, PathSample, figure7_path
 from tailsitter.planning import pitch_plane as pp
-from tailsitter.planning.plan import Plan
+from tailsitter.planning.plan import Plan, TrackerWeights
 from tailsitter.state import Command, VehicleState
 
 
@@ -116,7 +116,8 @@ class TrajectoryController:
 
     ``plans`` (with ``aero``): the path's transitions planned (:func:`tailsitter.planning.plan_path`)
     instead of dashed, all of the plans' directions (tip-overs, transitions back). Inside a
-    plan's window its tracker (:class:`PlanTracker`) commands the thrust and the elevator; the
+    plan's window its tracker (:class:`PlanTracker`, with ``tracker``'s takeover and stall
+    guard) commands the thrust and the elevator; the
     roll and yaw channels, the cross-track bank and the elevon mixer stay this policy's, with
     the pitch of the desired attitude the measured one (so that the attitude loop's pitch
     channel, whose output the tracker replaces, sees no error).
@@ -141,6 +142,7 @@ class TrajectoryController:
         gain_scale_limits: tuple[float, float] = (0.1, 3.0),
         power: ControlPower | None = None,
         plans: tuple[Plan, ...] = (),
+        tracker: TrackerWeights | None = None,
     ):
         if gains.ki_per_s3 != 0.0:
             raise ValueError("integral action is nose up only: give it in hover_gains, not gains")
@@ -208,7 +210,7 @@ class TrajectoryController:
             self.branches = BranchTable(lambda gamma: None)
         if plans and aero is None:
             raise ValueError("planned transitions need the strip model (aero)")
-        self.trackers = tuple(PlanTracker(plan, self._limit) for plan in plans)
+        self.trackers = tuple(PlanTracker(plan, self._limit, tracker) for plan in plans)
         crossings = (
             plan_crossings(
                 path,
@@ -269,6 +271,8 @@ class TrajectoryController:
     def reset(self) -> None:
         self.attitude.reset()
         self.regimes.reset()
+        for tracker in self.trackers:
+            tracker.reset()
         self._origin = None
         self._pitch_guess = HOVER_PITCH_RAD  # where the next root search starts
         self._pitch_out = HOVER_PITCH_RAD  # the (rate-limited) command of the last tick

@@ -71,7 +71,9 @@ def fingerprint(
         },
         "window": dataclasses.asdict(window),
         "settings": schema.as_table(settings),
-        "tracker": schema.as_table(tracker),
+        "tracker": {
+            k: v for k, v in schema.as_table(tracker).items() if k not in getattr(tracker, "TICK_ONLY", ())
+        },
         "control_s": control_s,
         "code": _code_digest(),
     }

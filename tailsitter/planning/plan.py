@@ -16,7 +16,7 @@ import io
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,7 +44,28 @@ class TrackerWeights:
     24 deg in 0.4 s, a crash at 99.7 s on fig7_transition_6dof). Weighing the angle of attack
     makes the tracker answer a sinking plant with thrust instead (docs/planning.md). Not on a
     transition back: it decelerates at idle thrust, where a held angle of attack leaves
-    nothing to hold the height with (with 1e4 the nominal flight left the path by 45 m)."""
+    nothing to hold the height with (with 1e4 the nominal flight left the path by 45 m).
+
+    Two terms act at the tick only (:class:`tailsitter.control.planned.PlanTracker`), never
+    on the gains:
+
+    - ``takeover_s``: the takeover is bumpless. The state error met at the window's first
+      tick fades out of the feedback with this time constant (Astrom and Murray, *Feedback
+      Systems*, 2008, Sec. 10.4, bumpless transfer), so that a plant the wing-borne regime
+      hands over off the plan (a plant 10% heavier arrives 0.68 m low) is not answered with a
+      step of full elevator.
+    - ``stall_guard_deg``, ``stall_guard_speeds_m_s``, ``stall_guard_gain``: a transition
+      back's angle-of-attack protection. The measured angle of attack past the guard, times
+      the gain and the smoothstep of the airspeed between the speeds, is added to the pitch
+      error the gains see, so that the tracker noses down before the wing stalls (a linear
+      feedback asks a sinking plant for more pitch, and past the stall that gives it less
+      lift). The guard sits a degree and a half over the plan's stall bound
+      (:class:`~tailsitter.planning.settings.BackTerms`), so the nominal flight never meets
+      it. A tip-over has none: it crosses the stall at full thrust, in the jet.
+
+    Why both (docs/planning.md, fig7 with a plant 10% heavier): without the guard the wing
+    stalls in the zoom at 170 s; with it and no fading, the takeover's step trips the guard
+    and the elevator chatters between its throws; with both it lands."""
 
     position: float = schema.spec(20.0, ge=0.0)
     velocity: float = schema.spec(4.0, ge=0.0)
@@ -55,13 +76,26 @@ class TrackerWeights:
     smoothing_s: float = schema.spec(0.25, ge=0.0, le=5.0)
     alpha: float = schema.spec(1.0e4, ge=0.0)
     alpha_speeds_m_s: tuple[float, float] = schema.spec((4.0, 6.0), ge=0.0)
+    # The keys the tick reads and the gains do not: a plan's fingerprint leaves them out.
+    TICK_ONLY: ClassVar[tuple[str, ...]] = (
+        "takeover_s",
+        "stall_guard_deg",
+        "stall_guard_speeds_m_s",
+        "stall_guard_gain",
+    )
+
+    takeover_s: float = schema.spec(1.0, ge=0.0, le=60.0)
+    stall_guard_deg: float = schema.spec(9.0, gt=0.0, lt=90.0)
+    stall_guard_speeds_m_s: tuple[float, float] = schema.spec((5.0, 7.0), ge=0.0)
+    stall_guard_gain: float = schema.spec(4.0, ge=0.0)
 
     def __post_init__(self) -> None:
         from tailsitter.errors import FieldError
 
-        low, high = self.alpha_speeds_m_s
-        if low >= high:
-            raise FieldError("alpha_speeds_m_s", "expected the lower speed first")
+        for key in ("alpha_speeds_m_s", "stall_guard_speeds_m_s"):
+            low, high = getattr(self, key)
+            if low >= high:
+                raise FieldError(key, "expected the lower speed first")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -196,20 +230,26 @@ def alpha_forms(states: NDArray[np.float64], speeds_m_s: tuple[float, float]) ->
     ``e`` is ``f (d alpha)^2``: ``g`` the angle of attack's gradient ``alpha = theta -
     atan2(z', x')`` (1 on the pitch, ``z'/V^2`` on x', ``-x'/V^2`` on z', per rad), ``f`` the
     smoothstep of the airspeed between ``speeds_m_s`` (0 below, 1 above)."""
-    low, high = speeds_m_s
     n = pp.PHYSICAL
     out = np.zeros((states.shape[0], n, n))
     for k, s in enumerate(states):
         vx, vz = float(s[pp.X_DOT]), float(s[pp.Z_DOT])
         v2 = vx * vx + vz * vz
-        u = min(max((math.sqrt(v2) - low) / (high - low), 0.0), 1.0)
-        fade = u * u * (3.0 - 2.0 * u)
+        fade = speed_fade(math.sqrt(v2), speeds_m_s)
         if fade == 0.0:
             continue
         g = np.zeros(n)
         g[pp.PITCH], g[pp.X_DOT], g[pp.Z_DOT] = 1.0, vz / v2, -vx / v2
         out[k] = fade * np.outer(g, g)
     return out
+
+
+def speed_fade(speed_m_s: float, speeds_m_s: tuple[float, float]) -> float:
+    """The cubic smoothstep ``3u^2 - 2u^3`` of ``u = (V - low) / (high - low)`` clipped to
+    [0, 1]: 0 below ``low``, 1 above ``high`` (m/s), with no kink at either end."""
+    low, high = speeds_m_s
+    u = min(max((speed_m_s - low) / (high - low), 0.0), 1.0)
+    return u * u * (3.0 - 2.0 * u)
 
 
 def _moving_average(values: NDArray[np.float64], width: int) -> NDArray[np.float64]:

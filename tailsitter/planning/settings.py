@@ -18,9 +18,14 @@ class BackTerms:
     attack and loses lift: the roll damping changes sign), faster than the aileron of an idle
     jet can catch it: planned at the stall's edge, the zoom of the transition back rolled off
     at 9-11 m/s and crashed (``tests/test_transition_planned.py`` flies it). So here the
-    penalty is nearly a hard bound, a degree inside the regimes' 9 deg, from lower speeds. A
-    tip-over crosses the stall at full thrust, in the jet, in well under a second, and keeps
-    the planner's terms.
+    penalty is nearly a hard bound, a degree and a half inside the regimes' 9 deg, from lower
+    speeds. Why 7.5 and not 8: the margin is what a plant off the model flies in. Planned at
+    8 deg, a plant 10% heavier stalls in the zoom at 170 s (its wing 1.5 deg over the plan's)
+    and crashes, whatever the tracker does; at 7.5 deg, with the tracker's stall guard a
+    degree and a half above it (:class:`~tailsitter.planning.plan.TrackerWeights`), fig7 lands
+    with the mass +-10% and C_T -10%, its transition back 2.46 / 2.66 m off the path (2.23 /
+    2.03 m at 8 deg; at 7 deg 3.50 / 3.70 m: docs/planning.md). A tip-over crosses the stall
+    at full thrust, in the jet, in well under a second, and keeps the planner's terms.
 
     The commands' smoothness, ``command_rate_weight``: with the tip-over's 2.0 the transition
     back's plan stepped its elevator by 0.3 rad within 0.1 s and pulsed the thrust, and on
@@ -28,7 +33,7 @@ class BackTerms:
     tip-over keeps 2.0: with 10 it finds another optimum, 15.8 m off.
     """
 
-    stall_alpha_deg: float = schema.spec(8.0, gt=0.0, lt=90.0)
+    stall_alpha_deg: float = schema.spec(7.5, gt=0.0, lt=90.0)
     stall_weight: float = schema.spec(1.0e6, ge=0.0)
     stall_speeds_m_s: tuple[float, float] = schema.spec((3.0, 5.0), ge=0.0)
     command_rate_weight: float = schema.spec(10.0, ge=0.0)
