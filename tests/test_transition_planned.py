@@ -120,11 +120,15 @@ def test_both_planned_transitions_fly_closer_to_the_path_and_land(plans: tuple[P
     - the transition back within the issue's 3.0 / 5.0 m (measured 2.46 / 2.66 m; 2.23 /
       2.03 m with its stall bound at 8 deg, which a heavier plant does not survive, and 3.39
       / 2.96 m with the tip-over's command-rate weight: BackTerms), the hover after it within
-      the same bounds (measured 0.16 / 0.10 m);
+      the same bounds (measured 0.07 / 0.10 m);
+    - the transition back's tracker hands over at the first tick after the segment where its
+      plan hovers (slower than 0.5 m/s, within 5 deg of vertical: 179.41 s), and from a
+      second later to the descent the nose stays within 1 deg of vertical (measured 0.07
+      deg; flown to the window's end, 184 s, the plan's last seconds wobbled by +-10 deg);
     - each flown within 0.1 m of its plan's prediction (measured: within 2 cm, the TVLQR
       holding both plans);
     - the climb, the cruise and the descent within the issue's 0.5 m (measured 0.12, 0.25
-      and 0.11 m), the pull-up within 0.6 m (measured 0.51 / 0.24 m: the issue's 0.5 m is
+      and 0.02 m), the pull-up within 0.6 m (measured 0.51 / 0.24 m: the issue's 0.5 m is
       missed by 1 cm, inside the transition back's window, which starts 3 s before it);
     - it lands standing (status ok: no crash, no hard touchdown)."""
     _, result = _fly([])
@@ -145,6 +149,18 @@ def test_both_planned_transitions_fly_closer_to_the_path_and_land(plans: tuple[P
         assert max(errors[key]) <= 0.5, (key, errors[key])
     assert max(errors["pull_up@163"]) <= 0.6, errors["pull_up@163"]
 
+    back = plans[1]
+    speed = np.hypot(back.nominal[:, pp.X_DOT], back.nominal[:, pp.Z_DOT])
+    upright = np.abs(back.nominal[:, pp.PITCH] - 0.5 * math.pi) <= math.radians(5.0)
+    after = back.control_times_s >= back.window.segment_end_s
+    expected = float(back.control_times_s[np.nonzero(after & (speed < 0.5) & upright)[0][0]])
+    assert back.window.segment_end_s < expected < back.window.end_s
+    t, active = result.columns["time_s"], result.columns["plan_active"]
+    handover = float(t[np.nonzero((t > back.window.start_s) & (active == 0.0))[0][0]])
+    assert handover == pytest.approx(expected, abs=0.011)  # the first tick at or after it
+    hover = (t >= handover + 1.0) & (t < 186.0)
+    assert np.degrees(np.abs(result.columns["pitch_rad"][hover] - 0.5 * math.pi)).max() < 1.0
+
 
 @pytest.mark.parametrize(
     "error",
@@ -161,7 +177,7 @@ def test_the_planned_transitions_hold_a_plant_off_the_model(plans: tuple[Plan, P
     flight: it lands standing (status ok), the tip-over within the issue's 1.5 m under model
     error (measured 0.75 / 0.60, 1.42 / 0.90 and 0.76 / 0.34 m), the transition back and the
     hover after it within the issue's 3.0 / 5.0 m (measured: the back 2.45 / 2.78, 2.47 /
-    2.64 and 2.47 / 2.65 m, the hover after it 0.16 / 0.81 m at worst). What holds them, each
+    2.64 and 2.47 / 2.65 m, the hover after it 0.08 / 1.29 m at worst). What holds them, each
     measured without it (docs/planning.md): the tracker's angle-of-attack weight on the
     tip-over (without: the heavier plant crashed at 99.7 s), the transition back's stall bound
     at 7.5 deg (at 8: a stall in the zoom at 170 s), its tracker's stall guard (without: the
@@ -223,7 +239,7 @@ def test_a_planned_transition_holds_a_start_off_the_plan(
     amounts given): it stays in the air, the tip-over within the issue's 1.5 m (flown into the
     cruise), the transition back and the hover after it within 3.0 / 5.0 m and landing
     standing (the whole flight). Measured: the same figures as unkicked in all eight, 0.73 /
-    0.52 m and 2.23 / 2.03 m; the TVLQR absorbs the kick before the dash (7 s later) and the
+    0.52 m and 2.46 / 2.66 m; the TVLQR absorbs the kick before the dash (7 s later) and the
     zoom (2 s later)."""
     name, start = segment.split("@")
     kick_s = float(start)
@@ -261,8 +277,8 @@ def test_a_path_it_was_not_tuned_on_is_planned_too(plan_cache: Path) -> None:
 
     - the tip-over within 1.0 / 0.8 m (measured 0.84 / 0.68 m; the dash 1.73 / 1.20 m);
     - the transition back within the dash's 1.57 m in x and 2.5 m in z (measured 1.23 /
-      2.36 m; the dash 1.57 / 8.28 m) and the hover after it within 1.0 m (measured 0.32 /
-      0.21 m; the dash 0.74 / 6.88 m);
+      2.36 m; the dash 1.57 / 8.28 m) and the hover after it within 1.0 m (measured 0.24 /
+      0.17 m; the dash 0.74 / 6.88 m);
     - it lands standing (status ok)."""
     result = run(load_scenario("transition_fast_6dof", PLANNED), out_dir=None)
     assert result.status == "ok", result.message

@@ -82,6 +82,9 @@ MIN_TABLED_SPEED_M_S, TABLED_CLIMB_RAD = 1.0, math.radians(60.0)
 # branch's slowest speed, the angle of attack within a degree of the regime's limit.
 HANDOVER_SPEED_RATIO = 1.0
 HANDOVER_ALPHA_MARGIN_RAD = math.radians(1.0)
+# A transition back hands over once its plan hovers (see TrajectoryController._handover).
+HOVER_HANDOVER_SPEED_M_S = 0.5
+HOVER_HANDOVER_PITCH_RAD = math.radians(5.0)
 ROW_ALPHA_GRID_RAD = (math.radians(-20.0), math.radians(120.0), math.radians(3.0))  # the tables' search
 
 
@@ -242,11 +245,24 @@ class TrajectoryController:
         the surer pilot: flown on, the slow end of the plan's wing-borne flight sits a degree
         or two below the stall, where the 6-DOF plant drops a wing (the pitch plane has no
         roll to drop) and the gains of a linearisation that jumps across the stall's kink do
-        not hold it; a transition back at its window's end."""
+        not hold it; a transition back as soon as the plan hovers after its segment (slower
+        than ``HOVER_HANDOVER_SPEED_M_S``, the nose within ``HOVER_HANDOVER_PITCH_RAD`` of
+        vertical), where the nose-up regime holds the hover: flown on to the window's end, the
+        plan's last seconds of hover wobble by +-10 deg of pitch with the elevator stepping
+        at the knot rate (the planner's terms no longer pull there), and the 6-DOF flight
+        followed them."""
+        nominal = plan.nominal
         if not plan.window.forward:
+            for i in range(nominal.shape[0]):
+                t = float(plan.control_times_s[i])
+                if t < plan.window.segment_end_s:
+                    continue
+                speed = math.hypot(float(nominal[i, pp.X_DOT]), float(nominal[i, pp.Z_DOT]))
+                upright = abs(float(nominal[i, pp.PITCH]) - 0.5 * math.pi) <= HOVER_HANDOVER_PITCH_RAD
+                if speed < HOVER_HANDOVER_SPEED_M_S and upright:
+                    return t
             return plan.end_s
         ts = self.transitions
-        nominal = plan.nominal
         for i in range(nominal.shape[0]):
             t = float(plan.control_times_s[i])
             if t < plan.window.segment_start_s:
