@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tailsitter import vectors
+from tailsitter.control.trajectory import airspeed, angle_of_attack
 from tailsitter.planning import pitch_plane as pp
 from tailsitter.planning.plan import Plan, TrackerWeights, speed_fade
 
@@ -78,10 +79,10 @@ class PlanTracker:
         """The guard's addition to the pitch error at the physical ``state``, rad (module notes)."""
         w = self._weights
         vx, vz = float(state[pp.X_DOT]), float(state[pp.Z_DOT])
-        excess = float(state[pp.PITCH]) - math.atan2(vz, vx) - math.radians(w.stall_guard_deg)
+        excess = angle_of_attack(float(state[pp.PITCH]), vx, vz) - math.radians(w.stall_guard_deg)
         if excess <= 0.0 or w.stall_guard_gain == 0.0:
             return 0.0
-        return w.stall_guard_gain * speed_fade(math.hypot(vx, vz), w.stall_guard_speeds_m_s) * excess
+        return w.stall_guard_gain * speed_fade(airspeed(vx, vz), w.stall_guard_speeds_m_s) * excess
 
     def _faded(self, time_s: float, error: NDArray[np.float64]) -> NDArray[np.float64]:
         """The error less the takeover's, fading (module notes)."""

@@ -25,6 +25,7 @@ from tailsitter import schema
 from tailsitter.planning import ilqr
 from tailsitter.planning import pitch_plane as pp
 from tailsitter.planning.problem import TransitionWindow
+from tailsitter.planning.settings import check_speed_pairs
 
 FORMAT = 1  # the file layout's version
 
@@ -90,12 +91,7 @@ class TrackerWeights:
     stall_guard_gain: float = schema.spec(4.0, ge=0.0)
 
     def __post_init__(self) -> None:
-        from tailsitter.errors import FieldError
-
-        for key in ("alpha_speeds_m_s", "stall_guard_speeds_m_s"):
-            low, high = getattr(self, key)
-            if low >= high:
-                raise FieldError(key, "expected the lower speed first")
+        check_speed_pairs(self, "alpha_speeds_m_s", "stall_guard_speeds_m_s")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -7,6 +7,16 @@ import dataclasses
 from tailsitter import schema
 
 
+def check_speed_pairs(terms: object, *keys: str) -> None:
+    """Each of ``keys`` a pair of speeds (m/s) in increasing order, else a FieldError naming it."""
+    from tailsitter.errors import FieldError
+
+    for key in keys:
+        low, high = getattr(terms, key)
+        if low >= high:
+            raise FieldError(key, "expected the lower speed first")
+
+
 @dataclasses.dataclass(frozen=True)
 class BackTerms:
     """The transitions back's own cost terms (``[controller.planner.transition_back]``; the
@@ -39,11 +49,7 @@ class BackTerms:
     command_rate_weight: float = schema.spec(10.0, ge=0.0)
 
     def __post_init__(self) -> None:
-        from tailsitter.errors import FieldError
-
-        low, high = self.stall_speeds_m_s
-        if low >= high:
-            raise FieldError("stall_speeds_m_s", "expected the lower speed first")
+        check_speed_pairs(self, "stall_speeds_m_s")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,9 +109,7 @@ class PlannerSettings:
 
         if self.thrust_min >= self.thrust_max:
             raise FieldError("thrust_min", f"expected less than thrust_max = {self.thrust_max:g}")
-        low, high = self.stall_speeds_m_s
-        if low >= high:
-            raise FieldError("stall_speeds_m_s", "expected the lower speed first")
+        check_speed_pairs(self, "stall_speeds_m_s")
         if any(w < 0.0 for w in self.guide_weights):
             raise FieldError("guide_weights", "expected weights >= 0")
 
