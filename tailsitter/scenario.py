@@ -92,6 +92,7 @@ The schema, table by table (every key optional unless marked required)::
     smoothing_s = 0.25, alpha = 1e4, alpha_speeds_m_s = [4.0, 6.0]   # alpha: tip-overs only
     takeover_s = 1.0               # the bumpless takeover's fade of the first tick's error
     stall_guard_deg = 9.0, stall_guard_speeds_m_s = [5.0, 7.0], stall_guard_gain = 4.0  # backs only
+    saturation_thrust_gain = 3.0   # backs only: thrust per rad of elevator asked past the throw
 
     [wind]                         # moving air (aero = "full" only); tailsitter/wind.py
     speed_6m_m_s = 2.0             # mean wind at 6 m (the standard's W20), blowing from ...
@@ -479,6 +480,12 @@ class RecordSpec:
     reproduces_paper: bool = False
 
 
+# A mean wind along the path (or vertical) the strip-model generator flies in, m/s. Measured on
+# fig7_transition_6dof (docs/planning.md): the dash crashes its tip-over in a 0.25 m/s head
+# wind at 6 m and holds 0.1 m/s either way; across the path it lands in 1 m/s with Dryden.
+PLANE_WIND_TOLERANCE_M_S = 0.1
+
+
 @dataclasses.dataclass(frozen=True)
 class Scenario:
     description: str
@@ -545,13 +552,8 @@ class Scenario:
                 '"strip_model" inverts the full-envelope loads; needs simulation.aero = "full" '
                 'and plant = "mujoco"',
             )
-        if strip and (any(self.simulation.wind_ned_m_s) or self.wind.speed_6m_m_s):
-            # A gust is allowed: the generator plans in still air and meets it as a disturbance.
-            raise FieldError(
-                "simulation.wind_ned_m_s" if any(self.simulation.wind_ned_m_s) else "wind.speed_6m_m_s",
-                '"strip_model" inverts the loads in still air; fly it without a mean wind '
-                "(gusts are flown as disturbances)",
-            )
+        if strip:
+            self._check_wind_across_the_path()
         planning = (self.controller.planner, self.controller.tracker) != (DEFAULT_PLANNER, DEFAULT_TRACKER)
         if (self.controller.plans_any or planning) and not strip:
             key = "controller.transition" if self.controller.plans_any else "controller.planner"
@@ -605,6 +607,34 @@ class Scenario:
                     f"must divide the control rate (controller.rate_hz = {rate:g})",
                     related=("controller.rate_hz",),
                 )
+
+    def _check_wind_across_the_path(self) -> None:
+        """The strip-model generator and the planned transitions invert the loads in the
+        path's vertical plane in still air: a mean wind may blow across the path, where that
+        plane sees none of it (its turbulence and gusts are flown as disturbances), but along
+        the path or vertically at most ``PLANE_WIND_TOLERANCE_M_S``. The component is the
+        steady ``simulation.wind_ned_m_s`` plus ``[wind]``'s mean at 6 m."""
+        heading = math.radians(self.reference.path_heading_deg)
+        north, east, down = self.simulation.wind_ned_m_s
+        steady, vertical = north * math.cos(heading) + east * math.sin(heading), abs(down)
+        # [wind] blows *from* from_deg: toward from_deg + 180.
+        mean = -self.wind.speed_6m_m_s * math.cos(math.radians(self.wind.from_deg) - heading)
+        along = steady + mean
+        if abs(along) <= PLANE_WIND_TOLERANCE_M_S and vertical <= PLANE_WIND_TOLERANCE_M_S:
+            return
+        related: tuple[str, ...]
+        if vertical > PLANE_WIND_TOLERANCE_M_S or abs(steady) >= abs(mean):
+            key, related = "simulation.wind_ned_m_s", ("reference.path_heading_deg",)
+        else:
+            key, related = "wind.from_deg", ("wind.speed_6m_m_s", "reference.path_heading_deg")
+        raise FieldError(
+            key,
+            '"strip_model" inverts the loads in still air: a mean wind may blow across the path '
+            f"only (along it and vertically at most {PLANE_WIND_TOLERANCE_M_S:g} m/s; got "
+            f"{along:.3f} m/s along the path's heading, {self.reference.path_heading_deg:g} deg, "
+            f"and {vertical:.3f} m/s vertically)",
+            related=related,
+        )
 
     @property
     def uses_sensors(self) -> bool:

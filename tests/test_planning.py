@@ -466,6 +466,34 @@ def test_the_stall_guard_noses_a_transition_back_down(speed: float, alpha_deg: f
     assert guarded - forward == pytest.approx(expected, rel=1e-12, abs=1e-15)
 
 
+@pytest.mark.parametrize("sign", [1.0, -1.0], ids=["nose_down", "nose_up"])
+def test_a_transition_back_asks_for_thrust_past_the_elevators_throw(sign: float) -> None:
+    """On a transition back, the elevator the gains ask for past the throw, times
+    ``saturation_thrust_gain`` (3 per rad), is added to the thrust fraction, either way.
+    By hand: the plan's thrust 0.2 and elevator 0, gains of 1/3 on the eight states, each
+    off by 0.1 sign: both commands move by sign 0.8 / 3; with a throw of 0.1 rad the
+    elevator asks 0.8 / 3 - 0.1 past it, so the thrust is 0.2 + sign 0.8 / 3 + 3 (0.8 / 3 -
+    0.1). A tip-over has no such term, and within the throw a transition back has none."""
+    from tailsitter.control.planned import PlanTracker
+
+    abrupt = TrackerWeights(takeover_s=0.0)
+    assert abrupt.saturation_thrust_gain == 3.0  # the default this test derives with
+    plan = _tiny_plan()
+    nominal = plan.nominal.copy()
+    nominal[:, pp.THRUST_CMD], nominal[:, pp.ELEVATOR_CMD] = 0.2, 0.0
+    tip_over = dataclasses.replace(plan, nominal=nominal)
+    back = dataclasses.replace(tip_over, window=dataclasses.replace(plan.window, forward=False))
+    state = nominal[tip_over.tick(1.0)][: pp.PHYSICAL] + sign * 0.1
+    move = 0.8 / 3.0
+    out = PlanTracker(back, 0.1, abrupt).command(1.0, state)
+    assert out.elevator_rad == sign * 0.1  # clipped to the throw
+    assert out.thrust_fraction == pytest.approx(0.2 + sign * move + 3.0 * (move - 0.1), rel=1e-14)
+    forward = PlanTracker(tip_over, 0.1, abrupt).command(1.0, state)
+    assert forward.thrust_fraction == pytest.approx(max(0.2 + sign * move, 0.0), rel=1e-14, abs=0.0)
+    within = PlanTracker(back, 10.0, abrupt).command(1.0, state)
+    assert within.thrust_fraction == PlanTracker(tip_over, 10.0, abrupt).command(1.0, state).thrust_fraction
+
+
 def test_pitch_first_mixing_serves_the_elevator_within_the_throw() -> None:
     from tailsitter.control.attitude import mix_elevons, mix_elevons_pitch_first
 

@@ -291,7 +291,7 @@ def test_wind_keys_are_validated_and_need_a_freestream(tmp_path: Path) -> None:
     with pytest.raises(
         InputError, match=r"^--set: wind\.speed_6m_m_s: \"strip_model\" inverts the loads in still air"
     ):
-        load_scenario("fig7_transition_6dof", ["wind.speed_6m_m_s=1.0"])
+        load_scenario("fig7_transition_6dof", ["wind.speed_6m_m_s=1.0"])  # from 0 deg: a head wind
     windy = load_scenario("hover_turbulence")
     assert windy.wind.turbulence == "dryden"
     assert windy.wind.speed_6m_m_s > 0.0
@@ -339,3 +339,21 @@ def test_the_estimate_needs_sensors_on_the_vehicle_and_the_6dof_plant(tmp_path: 
         InputError, match=r"vehicle sensors\.imu\.rate_hz\): must equal the control rate 100 Hz"
     ):
         check_flight(slow_imu)
+
+
+def test_the_strip_model_flies_a_mean_wind_across_its_path_only() -> None:
+    """The wing-borne generator and the planned transitions invert the loads in the path's
+    vertical plane in still air: a mean wind across the path (which that plane does not see)
+    is flown, along it or vertically at most 0.1 m/s (PLANE_WIND_TOLERANCE_M_S: the dash's
+    tip-over crashed in a 0.25 m/s head wind). fig7 flies north (heading 0 deg): the west
+    wind of hover_turbulence is across it; on a path heading east it is a tail wind."""
+    across = ["wind.speed_6m_m_s=1.0", "wind.from_deg=270.0", 'wind.turbulence="dryden"']
+    assert load_scenario("fig7_transition_6dof", across).wind.speed_6m_m_s == 1.0
+    with pytest.raises(InputError, match=r"^--set: wind\.from_deg: .* 1\.000 m/s along the path's heading"):
+        load_scenario("fig7_transition_6dof", [*across, "reference.path_heading_deg=90.0"])
+    # The tolerance, with a steady wind: 0.09 m/s along the path is flown, 0.11 refused.
+    load_scenario("fig7_transition_6dof", ["simulation.wind_ned_m_s=[0.09, 1.0, 0.0]"])
+    with pytest.raises(InputError, match=r"simulation\.wind_ned_m_s: .* 0\.110 m/s along"):
+        load_scenario("fig7_transition_6dof", ["simulation.wind_ned_m_s=[0.11, 1.0, 0.0]"])
+    with pytest.raises(InputError, match=r"simulation\.wind_ned_m_s: .* 0\.300 m/s vertically"):
+        load_scenario("fig7_transition_6dof", ["simulation.wind_ned_m_s=[0.0, 0.0, 0.3]"])

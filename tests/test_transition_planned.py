@@ -194,6 +194,36 @@ def test_the_planned_transitions_hold_a_plant_off_the_model(plans: tuple[Plan, P
         assert z <= 5.0, (key, z)
 
 
+def test_the_planned_transitions_fly_hover_turbulences_light_air(plans: tuple[Plan, Plan]) -> None:
+    """fig7 in ``hover_turbulence``'s own air (its [wind] table: 1 m/s at 6 m from the west,
+    across the path, log shear, Dryden; seed 0, as written): the whole flight lands standing,
+    the tip-over within the issue's 1.5 m (measured 0.74 / 0.57 m) and the transition back
+    and the hover after it within 3.0 / 5.0 m (measured 2.47 / 2.90 and 0.28 / 0.66 m). What
+    holds the back: the tracker's thrust for an elevator asked past its throw. Without it
+    (``saturation_thrust_gain = 0``, flown to 186 s) the flare's elevator sat at its throw,
+    the roll loop was left no aileron and it rolled off (measured 11.7 / 23.3 m)."""
+    scenario = load_scenario("fig7_transition_6dof", PLANNED)
+    windy = dataclasses.replace(scenario, wind=load_scenario("hover_turbulence").wind)
+    assert windy.wind.turbulence == "dryden"
+    assert windy.wind.speed_6m_m_s == 1.0
+    result = run(windy, out_dir=None)
+    assert result.status == "ok", result.message
+    errors = _segments(result.summary)
+    assert max(errors["transition@87"]) <= 1.5, errors["transition@87"]
+    for key in ("transition_back@167", "hover@177"):
+        x, z = errors[key]
+        assert x <= 3.0, (key, x)
+        assert z <= 5.0, (key, z)
+    tracker = dataclasses.replace(windy.controller.tracker, saturation_thrust_gain=0.0)
+    without = dataclasses.replace(
+        windy,
+        controller=dataclasses.replace(windy.controller, tracker=tracker),
+        simulation=dataclasses.replace(windy.simulation, duration_s=186.0),
+    )
+    x, z = _segments(run(without, out_dir=None).summary)["transition_back@167"]
+    assert x > 3.0 or z > 5.0, (x, z)
+
+
 class _Kicked:
     """The policy, with the plant kicked once at ``time_s``: its velocity along the path's
     heading by ``speed_m_s`` and its attitude pitched nose up (toward the path's heading) by

@@ -16,7 +16,10 @@ transition back the stall guard adds ``g s(V) max(0, alpha - alpha_g)`` rad to t
 error, ``alpha = theta - atan2(z', x')`` the wing's angle of attack in still air (the plan's
 own, Eqs. 34-35 of the paper), ``s`` the smoothstep of the airspeed ``V`` (m/s) between
 ``stall_guard_speeds_m_s``, ``alpha_g = stall_guard_deg`` and ``g = stall_guard_gain``
-(rad of pitch error per rad of angle of attack).
+(rad of pitch error per rad of angle of attack); and on a transition back an elevator asked
+for past the throw ``delta_max`` asks for thrust instead, ``T += k_T max(0, |delta| -
+delta_max)`` (thrust fraction, ``k_T = saturation_thrust_gain`` per rad): the jet's dynamic
+pressure over the elevons goes with the thrust (Eq. 3).
 """
 
 from __future__ import annotations
@@ -71,6 +74,8 @@ class PlanTracker:
         feedback = vectors.mat_vec(plan.gains[i], error)  # K (x - x_plan), never in the BLAS's order
         thrust = float(nominal[pp.THRUST_CMD]) + float(feedback[0])
         elevator = float(nominal[pp.ELEVATOR_CMD]) + float(feedback[1])
+        if not plan.window.forward:
+            thrust += self._weights.saturation_thrust_gain * max(abs(elevator) - self._limit, 0.0)
         thrust = min(max(thrust, self._thrust_min), 1.0)
         elevator = min(max(elevator, -self._limit), self._limit)
         return TrackedCommand(thrust, elevator, nominal)

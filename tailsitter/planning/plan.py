@@ -64,9 +64,23 @@ class TrackerWeights:
       (:class:`~tailsitter.planning.settings.BackTerms`), so the nominal flight never meets
       it. A tip-over has none: it crosses the stall at full thrust, in the jet.
 
-    Why both (docs/planning.md, fig7 with a plant 10% heavier): without the guard the wing
-    stalls in the zoom at 170 s; with it and no fading, the takeover's step trips the guard
-    and the elevator chatters between its throws; with both it lands."""
+    - ``saturation_thrust_gain``: on a transition back, an elevator the gains ask for past
+      the throw asks for thrust instead: the excess (rad) times this gain is added to the
+      thrust fraction. Why: in the flare at the window's slow end the plan's elevator sits at
+      its own bound (the throw less the aileron's reserve) with the thrust near idle, so
+      there is no elevator to spare; the elevons' moment there comes from the jet, whose
+      dynamic pressure goes with the thrust (Eq. 3), so thrust is the only authority left
+      to raise the nose. Measured on fig7 in ``hover_turbulence``'s light air
+      (docs/planning.md): without it the flare's elevator sat at its throw nose up, the nose
+      fell 15 deg behind the plan, the pitch-first mixing left the roll loop no aileron, and
+      the flight rolled off (the back 11.7 / 23.3 m off the path); with it the back flies
+      2.47 / 2.90 m and lands. The figures are the same with 1.5, 3 and 6 (the thrust meets
+      its ceiling within a tick or two of the elevator's throw), and the still-air flights
+      never meet it (their figures unchanged).
+
+    Why guard and takeover both (docs/planning.md, fig7 with a plant 10% heavier): without
+    the guard the wing stalls in the zoom at 170 s; with it and no fading, the takeover's
+    step trips the guard and the elevator chatters between its throws; with both it lands."""
 
     position: float = schema.spec(20.0, ge=0.0)
     velocity: float = schema.spec(4.0, ge=0.0)
@@ -83,12 +97,14 @@ class TrackerWeights:
         "stall_guard_deg",
         "stall_guard_speeds_m_s",
         "stall_guard_gain",
+        "saturation_thrust_gain",
     )
 
     takeover_s: float = schema.spec(1.0, ge=0.0, le=60.0)
     stall_guard_deg: float = schema.spec(9.0, gt=0.0, lt=90.0)
     stall_guard_speeds_m_s: tuple[float, float] = schema.spec((5.0, 7.0), ge=0.0)
     stall_guard_gain: float = schema.spec(4.0, ge=0.0)
+    saturation_thrust_gain: float = schema.spec(3.0, ge=0.0)
 
     def __post_init__(self) -> None:
         check_speed_pairs(self, "alpha_speeds_m_s", "stall_guard_speeds_m_s")
