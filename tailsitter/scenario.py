@@ -85,13 +85,15 @@ The schema, table by table (every key optional unless marked required)::
     transition_back = "dash"       # its transitions back, likewise (default: as transition)
     [controller.planner]           # how "planned" plans (tailsitter/planning/settings.py says each key)
     aileron_reserve = 0.1, knot_s = 0.05, position_weight = 20.0, ...
+    segment_tolerance_m = [1.0, 0.5], other_tolerance_m = [0.5, 0.5]  # (x, z): the round kept
     [controller.planner.transition_back]  # the transitions back's own terms (BackTerms)
     stall_alpha_deg = 7.5, stall_weight = 1e6, stall_speeds_m_s = [3.0, 5.0], command_rate_weight = 10.0
+    segment_tolerance_m = [3.0, 5.0]
     [controller.tracker]           # the planned tracker (TrackerWeights, tailsitter/planning/plan.py)
     position = 20.0, velocity = 4.0, pitch = 40.0, pitch_rate = 1.0, thrust = 20.0, elevator = 10.0,
     smoothing_s = 0.25, alpha = 1e4, alpha_speeds_m_s = [4.0, 6.0]   # alpha: tip-overs only
     takeover_s = 1.0               # the bumpless takeover's fade of the first tick's error
-    stall_guard_deg = 9.0, stall_guard_speeds_m_s = [5.0, 7.0], stall_guard_gain = 4.0  # backs only
+    stall_guard_deg = 8.5, stall_guard_speeds_m_s = [5.0, 7.0], stall_guard_gain = 4.0  # backs only
     saturation_thrust_gain = 3.0   # backs only: thrust per rad of elevator asked past the throw
 
     [wind]                         # moving air (aero = "full" only); tailsitter/wind.py

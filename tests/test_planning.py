@@ -239,6 +239,42 @@ def test_the_windows_are_the_paths_transitions() -> None:
     assert (back.forward, back.segment_start_s, back.segment_end_s) == (False, 163.0, 177.0)
 
 
+def test_each_knot_is_weighed_against_its_segments_tolerance(
+    pogo: tuple[vehicle.VehicleParams, SegmentModel, pp.PitchPlane],
+) -> None:
+    """The knots of the transition's own segment carry ``segment_tolerance_m``, the rest of
+    the window ``other_tolerance_m``; the worst ratio is ``max(|e_x| / t_x, |e_z| / t_z)``
+    over the knots. By hand: a state 0.3 m ahead and 0.2 m high at a knot of the tip-over
+    (tolerances 1.0 / 0.5) is 0.4 of it, the same error in the hover before it (0.5 / 0.5)
+    0.6; the reference itself is 0."""
+    _, _, model = pogo
+    path = LongitudinalPath(
+        (
+            Hover(duration_s=2.0),
+            Climb(rate_m_s=0.5, height_m=5.0, ramp_s=2.0),
+            Transition(speed_m_s=10.0, duration_s=8.0),
+        )
+    )
+    (window,) = transition_windows(path, PlannerSettings())
+    problem = build_problem(model, path, window, PlannerSettings())
+    inside = (problem.times_s >= window.segment_start_s) & (problem.times_s <= window.segment_end_s)
+    assert inside.any()
+    assert not inside.all()
+    assert np.array_equal(problem.tolerance_m[inside], np.tile([1.0, 0.5], (inside.sum(), 1)))
+    assert np.array_equal(problem.tolerance_m[~inside], np.tile([0.5, 0.5], ((~inside).sum(), 1)))
+    states = problem.reference.copy()
+    assert problem.worst_ratio(states) == 0.0
+    k_in, k_out = int(np.argmax(inside)), int(np.argmin(inside))
+    states[k_in, pp.X] += 0.3
+    states[k_in, pp.Z] += 0.2
+    assert problem.worst_ratio(states) == pytest.approx(0.4, rel=1e-12)
+    states[k_out, pp.X] -= 0.3
+    states[k_out, pp.Z] -= 0.2
+    assert problem.worst_ratio(states) == pytest.approx(0.6, rel=1e-12)
+    back = BackTerms(segment_tolerance_m=(3.0, 5.0))
+    assert PlannerSettings(transition_back=back).tolerances_m(False) == ((3.0, 5.0), (0.5, 0.5))
+
+
 def test_the_fingerprint_follows_vehicle_path_and_settings(
     pogo: tuple[vehicle.VehicleParams, SegmentModel, pp.PitchPlane],
 ) -> None:
@@ -445,13 +481,13 @@ def test_the_takeover_is_bumpless() -> None:
 
 @pytest.mark.parametrize(
     ("speed", "alpha_deg", "fade"),
-    [(8.0, 12.0, 1.0), (6.0, 12.0, 0.5), (8.0, 8.5, 0.0), (4.0, 30.0, 0.0)],
+    [(8.0, 12.0, 1.0), (6.0, 12.0, 0.5), (8.0, 8.4, 0.0), (4.0, 30.0, 0.0)],
 )
 def test_the_stall_guard_noses_a_transition_back_down(speed: float, alpha_deg: float, fade: float) -> None:
-    """On a transition back the angle of attack past the guard's 9 deg, times its gain of 4
+    """On a transition back the angle of attack past the guard's 8.5 deg, times its gain of 4
     and the smoothstep of the airspeed between 5 and 7 m/s (1 at 8 m/s, 1/2 at 6, 0 at 4), is
-    added to the pitch error: with the gains of 1/3, the elevator moves by 4 fade (alpha - 9
-    deg) / 3 against the same state on a tip-over, which has no guard. Level flight, so the
+    added to the pitch error: with the gains of 1/3, the elevator moves by 4 fade (alpha -
+    8.5 deg) / 3 against the same state on a tip-over, which has no guard. Level flight, so the
     angle of attack is the pitch."""
     from tailsitter.control.planned import PlanTracker
 
@@ -462,7 +498,7 @@ def test_the_stall_guard_noses_a_transition_back_down(speed: float, alpha_deg: f
     state[pp.X_DOT], state[pp.Z_DOT], state[pp.PITCH] = speed, 0.0, math.radians(alpha_deg)
     forward = PlanTracker(tip_over, 10.0, abrupt).command(1.0, state).elevator_rad
     guarded = PlanTracker(back, 10.0, abrupt).command(1.0, state).elevator_rad
-    expected = 4.0 * fade * math.radians(alpha_deg - 9.0) / 3.0
+    expected = 4.0 * fade * math.radians(alpha_deg - 8.5) / 3.0
     assert guarded - forward == pytest.approx(expected, rel=1e-12, abs=1e-15)
 
 

@@ -59,6 +59,7 @@ def plan_window(
     reference = solved.problem.reference[:, :2].copy()
     info = {
         "stages": [list(s) for s in solved.stages],
+        "kept": solved.kept,
         "planning_s": time.perf_counter() - began,
         "max_thrust_n": params.max_thrust_n,
         "elevator_limit_rad": params.elevons.deflection_limit_rad,

@@ -60,9 +60,13 @@ class TrackerWeights:
       the gain and the smoothstep of the airspeed between the speeds, is added to the pitch
       error the gains see, so that the tracker noses down before the wing stalls (a linear
       feedback asks a sinking plant for more pitch, and past the stall that gives it less
-      lift). The guard sits a degree and a half over the plan's stall bound
+      lift). The guard sits a degree over the plan's stall bound
       (:class:`~tailsitter.planning.settings.BackTerms`), so the nominal flight never meets
-      it. A tip-over has none: it crosses the stall at full thrust, in the jet.
+      it. Why 8.5 and not 9: the plan kept since the planner keeps its best minimax round
+      pulls out of its dive at 171 s harder, and a plant 10% heavier met 13 deg there within
+      0.25 s of 8 and rolled off with the guard at 9 (crashed at 178.8 s); at 8.5 and at 8 it
+      lands (docs/planning.md). A tip-over has none: it crosses the stall at full thrust, in
+      the jet.
 
     - ``saturation_thrust_gain``: on a transition back, an elevator the gains ask for past
       the throw asks for thrust instead: the excess (rad) times this gain is added to the
@@ -101,7 +105,7 @@ class TrackerWeights:
     )
 
     takeover_s: float = schema.spec(1.0, ge=0.0, le=60.0)
-    stall_guard_deg: float = schema.spec(9.0, gt=0.0, lt=90.0)
+    stall_guard_deg: float = schema.spec(8.5, gt=0.0, lt=90.0)
     stall_guard_speeds_m_s: tuple[float, float] = schema.spec((5.0, 7.0), ge=0.0)
     stall_guard_gain: float = schema.spec(4.0, ge=0.0)
     saturation_thrust_gain: float = schema.spec(3.0, ge=0.0)

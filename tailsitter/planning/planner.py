@@ -44,6 +44,7 @@ class Solved:
     states: NDArray[np.float64]
     controls: NDArray[np.float64]
     stages: tuple[tuple[str, int, float, str], ...]  # (stage, iterations, cost, why it stopped)
+    kept: str = ""  # the stage whose trajectory this is (the best against the tolerances)
 
     def errors_m(self) -> NDArray[np.float64]:
         """(x, z) error to the path at every knot, m."""
@@ -122,7 +123,12 @@ def solve_transition(
     else:
         for weight in settings.guide_weights:
             run(f"guide {weight:g}", problem.cost(guide_weight=weight))
+    best = (problem.worst_ratio(states), stages[-1][0], states, controls)
     for r in range(settings.minimax_rounds):
         errors = states[:, [pp.X, pp.Z]] - problem.reference[:, [pp.X, pp.Z]]
         run(f"minimax {r + 1}", problem.cost(minimax_scale(errors, settings.minimax_power, settings.knot_s)))
-    return Solved(problem, states, controls, tuple(stages))
+        ratio = problem.worst_ratio(states)
+        if ratio < best[0]:  # ties keep the earlier round
+            best = (ratio, stages[-1][0], states, controls)
+    _, kept, states, controls = best
+    return Solved(problem, states, controls, tuple(stages), kept)

@@ -96,6 +96,13 @@ class Problem:
     stall: NDArray[np.float64]
     bounds: ilqr.Bounds
     guide_pitch_rad: NDArray[np.float64]
+    tolerance_m: NDArray[np.float64]  # (N+1, 2): each knot's (x, z) tolerance, m
+
+    def worst_ratio(self, states: NDArray[np.float64]) -> float:
+        """The largest error to the path against its knot's tolerance,
+        ``max_k max(|e_x| / t_x, |e_z| / t_z)`` (see PlannerSettings)."""
+        errors = np.abs(states[:, [pp.X, pp.Z]] - self.reference[:, [pp.X, pp.Z]])
+        return float((errors / self.tolerance_m).max())
 
     def cost(self, position_scale: NDArray[np.float64] | None = None, guide_weight: float = 0.0) -> ilqr.Cost:
         """The cost, the position weights scaled per knot and the pitch pulled toward the guide."""
@@ -156,7 +163,15 @@ def build_problem(
     f = np.clip((times - window.segment_start_s) / span, 0.0, 1.0)
     blend = f * f * f * (10.0 - 15.0 * f + 6.0 * f * f)
     guide = start[pp.PITCH] + (end[pp.PITCH] - start[pp.PITCH]) * blend
-    return Problem(window, times, start, end, reference, weights, control_weights, stall, bounds, guide)
+    own, other = settings.tolerances_m(window.forward)
+    inside = np.zeros(times.shape, dtype=bool)
+    for kind, seg_start, seg_end in path.segment_spans():
+        if kind == window.name:
+            inside |= (times >= seg_start) & (times <= seg_end)
+    tolerance = np.where(inside[:, None], np.array(own), np.array(other))
+    return Problem(
+        window, times, start, end, reference, weights, control_weights, stall, bounds, guide, tolerance
+    )
 
 
 def guide_guess(problem: Problem) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

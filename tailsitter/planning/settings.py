@@ -32,9 +32,9 @@ class BackTerms:
     speeds. Why 7.5 and not 8: the margin is what a plant off the model flies in. Planned at
     8 deg, a plant 10% heavier stalls in the zoom at 170 s (its wing 1.5 deg over the plan's)
     and crashes, whatever the tracker does; at 7.5 deg, with the tracker's stall guard a
-    degree and a half above it (:class:`~tailsitter.planning.plan.TrackerWeights`), fig7 lands
-    with the mass +-10% and C_T -10%, its transition back 2.46 / 2.66 m off the path (2.23 /
-    2.03 m at 8 deg; at 7 deg 3.50 / 3.70 m: docs/planning.md). A tip-over crosses the stall
+    degree above it (:class:`~tailsitter.planning.plan.TrackerWeights`), fig7 lands with the
+    mass +-10% and C_T -10%, its transition back 2.57 / 2.63 m off the path (docs/planning.md
+    has the bounds tried). A tip-over crosses the stall
     at full thrust, in the jet, in well under a second, and keeps the planner's terms.
 
     The commands' smoothness, ``command_rate_weight``: with the tip-over's 2.0 the transition
@@ -47,6 +47,7 @@ class BackTerms:
     stall_weight: float = schema.spec(1.0e6, ge=0.0)
     stall_speeds_m_s: tuple[float, float] = schema.spec((3.0, 5.0), ge=0.0)
     command_rate_weight: float = schema.spec(10.0, ge=0.0)
+    segment_tolerance_m: tuple[float, float] = schema.spec((3.0, 5.0), gt=0.0)
 
     def __post_init__(self) -> None:
         check_speed_pairs(self, "stall_speeds_m_s")
@@ -76,8 +77,18 @@ class PlannerSettings:
     ``tolerance`` stop each solve; ``minimax_rounds``
     re-weigh the position cost toward the largest errors (each round ``minimax_power`` on the
     error's share of the largest) so that the plan's worst error, not only its mean, comes
-    down. ``guide_weights``: the starting guess's pitch guide, its weight per rad^2 in the
-    first solves (a continuation down to zero).
+    down. A round is a re-weighted least-squares step, not a descent of the worst error, so
+    the plan kept is the round (or the solve before them) whose worst error against its
+    tolerances is least: the largest over the knots of ``max(|e_x| / t_x, |e_z| / t_z)``,
+    with ``(t_x, t_z) = segment_tolerance_m`` (m) in the transition's own segment (a
+    tip-over's here, a transition back's in :class:`BackTerms`) and ``other_tolerance_m``
+    at the window's other knots (the hover or climb before it, the pull-up, the flight
+    after it). Why: on fig7 the tip-over's third round is 0.75 / 0.46 m off the path and its
+    fourth 0.72 / 0.52 m; the transition back's second round flies the pull-up 0.06 m off
+    and its fourth 0.51 m (docs/planning.md). The defaults are issue 18's bounds (1.0 / 0.5
+    m for a tip-over, 3.0 / 5.0 m for a transition back, 0.5 m for every other segment).
+    ``guide_weights``: the starting guess's pitch guide, its weight per rad^2 in the first
+    solves (a continuation down to zero).
     """
 
     lead_s: float = schema.spec(3.0, ge=0.0, le=60.0)
@@ -101,6 +112,8 @@ class PlannerSettings:
     tolerance: float = schema.spec(1e-5, gt=0.0, lt=1.0)
     minimax_rounds: int = schema.spec(4, ge=0, le=50)
     minimax_power: float = schema.spec(6.0, ge=2.0, le=20.0)
+    segment_tolerance_m: tuple[float, float] = schema.spec((1.0, 0.5), gt=0.0)
+    other_tolerance_m: tuple[float, float] = schema.spec((0.5, 0.5), gt=0.0)
     guide_weights: tuple[float, ...] = (2000.0, 200.0, 20.0, 2.0, 0.0)
     transition_back: BackTerms = BackTerms()
 
@@ -118,6 +131,12 @@ class PlannerSettings:
         its weight, per rad^2 per s, and the speeds it fades in between, m/s."""
         terms = self if forward else self.transition_back
         return terms.stall_alpha_deg, terms.stall_weight, terms.stall_speeds_m_s
+
+    def tolerances_m(self, forward: bool) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The (x, z) tolerances, m, of a tip-over's (``forward``) or a transition back's own
+        segment, and of the window's other knots."""
+        own = self.segment_tolerance_m if forward else self.transition_back.segment_tolerance_m
+        return own, self.other_tolerance_m
 
     def command_rate_terms(self, forward: bool) -> float:
         """The weight on the commands' rates of a tip-over (``forward``) or a transition back,
