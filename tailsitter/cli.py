@@ -40,11 +40,15 @@ import threading
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from types import FrameType
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from tailsitter.criteria import describe
 from tailsitter.errors import InputError, fast_path_lines
 from tailsitter.recording.run_folder import OutputError
+
+if TYPE_CHECKING:
+    from tailsitter.planning import TransitionWindow
+    from tailsitter.scenario import Scenario
 
 BAD_INPUT = 2
 OUTPUT_WRITE_FAILED = 3  # as tailsitter.runner.OUTPUT_FAILED: an output could not be written
@@ -124,12 +128,37 @@ def _default_out(name: str) -> Path:
     return out
 
 
+def _stage_printer(name: str) -> Callable[[TransitionWindow, str, int, float], None]:
+    """The planner's progress as a line per stage of each window (``NAME transition 87-103 s:
+    guide 2000 ...``) on stderr."""
+    seen: dict[TransitionWindow, str] = {}
+
+    def tick(window: TransitionWindow, stage: str, iteration: int, value: float) -> None:
+        if seen.get(window) != stage:
+            seen[window] = stage
+            label = f"{name} {window.name} {window.segment_start_s:g}-{window.segment_end_s:g} s"
+            print(f"{label}: {stage} ...", file=sys.stderr, flush=True)
+
+    return tick
+
+
+def _plan_ahead(scenario: Scenario) -> None:
+    """Plan (or read from the cache) the transitions a run of ``scenario`` flies, with the
+    planner's stages on stderr, before the run builds its policy on the same plans."""
+    from tailsitter import policies
+
+    with contextlib.suppress(ValueError):  # the run builds them again, and names what is wrong
+        policies.transition_plans(scenario, scenario.vehicle_params(), progress=_stage_printer(scenario.name))
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from tailsitter.runner import EXIT_CODES, OUTPUT_FAILED, run
     from tailsitter.scenario import DEFAULT_SCENARIO, load_scenario
 
     scenario = load_scenario(args.scenario or DEFAULT_SCENARIO, args.set, args.seed)
     out = Path(args.out) if args.out else _default_out(scenario.name)
+    if scenario.controller.plans_any:
+        _plan_ahead(scenario)  # minutes the first time: said, not silent (then from the cache)
     progress = Progress(scenario.name, sys.stderr)
     result = run(  # it stops the flight on Ctrl-C or SIGTERM and still writes the outputs
         scenario,
@@ -478,14 +507,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     try:
         params = scenario.vehicle_params()
         labels = {w: f"{scenario.name} {w.name} {w.segment_start_s:g}-{w.segment_end_s:g} s" for w in windows}
-        seen: dict[object, str] = {}
-
-        def tick(window: object, stage: str, iteration: int, value: float) -> None:
-            if seen.get(window) != stage:
-                seen[window] = stage
-                print(f"{labels[window]}: {stage} ...", file=sys.stderr, flush=True)  # type: ignore[index]
-
         began = time.perf_counter()
+        tick = _stage_printer(scenario.name)
         plans = policies.transition_plans(scenario, params, use_cache=not args.no_cache, progress=tick)
         print(f"{scenario.name}: saving the plans ...", file=sys.stderr, flush=True)
         rows: list[str] = []

@@ -174,8 +174,9 @@ def transition_plans(
     progress: Callable[[TransitionWindow, str, int, float], None] | None = None,
 ) -> tuple[Plan, ...]:
     """The scenario's transitions planned on the vehicle it designs on (empty unless
-    ``controller.transition`` or ``transition_back`` is ``"planned"``: those directions), from the
-    cache where they were planned before."""
+    ``controller.transition`` or ``transition_back`` is ``"planned"``: those directions; only
+    those whose window starts within the run's duration), from the cache where they were
+    planned before."""
     c = scenario.controller
     model = segment_model(scenario, params)
     if not c.plans_any or model is None:
@@ -213,6 +214,7 @@ def transition_plans(
         flight=flight,
         guess=guess,
         directions=c.planned_directions,
+        until_s=scenario.simulation.duration_s,
     )
 
 

@@ -174,6 +174,30 @@ def test_ctrl_c_exits_130_with_the_files_written(tmp_path: Path) -> None:
 SHORT_RUN = ("--set", "simulation.duration_s=30", "--no-plot")
 
 
+def test_run_says_it_plans_and_then_reads_the_plan_from_the_cache(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A run that reaches a planned transition plans it first with the planner's stages on
+    stderr (minutes on fig7's settings: not silent), and a second run reads it from the
+    cache without a word. A one-iteration plan (to 86 s: the tip-over's window starts at 84 s,
+    the transition back's at 160 s is not reached, so it is not planned) keeps it quick."""
+    monkeypatch.setenv("TAILSITTER_CACHE_DIR", str(tmp_path / "cache"))
+    quick = [
+        "--set", "simulation.duration_s=86",
+        "--set", "controller.planner.iterations=1",
+        "--set", "controller.planner.minimax_rounds=0",
+        "--set", "controller.planner.guide_weights=[0.0]",
+        "--no-plot",
+    ]  # fmt: skip
+    assert main(["run", "fig7_transition_6dof", "--out", str(tmp_path / "a"), *quick]) == 0
+    first = capsys.readouterr().err
+    assert "fig7_transition_6dof transition 87-103 s: guide 0 ..." in first
+    assert "transition_back" not in first
+    assert main(["run", "fig7_transition_6dof", "--out", str(tmp_path / "b"), *quick]) == 0
+    assert "guide 0" not in capsys.readouterr().err
+    assert len(list((tmp_path / "cache" / "plans").glob("*.npz"))) == 1  # the tip-over's only
+
+
 def test_ctrl_c_while_a_run_is_built_exits_130_quietly(tmp_path: Path) -> None:
     """A real SIGINT as soon as the run's folder is claimed, while the flight is built (its
     kernels compiled or loaded from numba's cache, where llvmlite's ctypes callbacks used to

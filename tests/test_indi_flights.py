@@ -159,7 +159,7 @@ def test_the_low_reynolds_wing_keeps_its_height() -> None:
     ground (the path is at 32-55 m there), the cruise within 1 m (0.67 m low: the servos' sag,
     which the integral would take up; with it the same flight pulls up into a stall and falls
     at 186 s, the generator's back transition on this wing being on a knife's edge)."""
-    sets = [*INDI, "model_error.reynolds=1.6e5", "simulation.duration_s=200"]
+    sets = [*INDI, 'controller.transition="dash"', "model_error.reynolds=1.6e5", "simulation.duration_s=200"]
     result = run(
         load_scenario(
             "fig7_transition_6dof", [*sets, "controller.trajectory.attitude_integral_per_s=[0,0,0]"]

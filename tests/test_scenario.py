@@ -170,8 +170,9 @@ def test_bad_path_segment_is_named(tmp_path: Path) -> None:
 def test_6dof_scenario_builds_the_tested_figure7_policy(
     pogo: VehicleParams, figure7_policy: TrajectoryController
 ) -> None:
-    """The scenario file flies the policy test_transition_6dof.py verifies, gain for gain."""
-    scenario = load_scenario("fig7_transition_6dof")
+    """The scenario file flies the policy test_transition_6dof.py verifies, gain for gain (its
+    transitions dashed there, as here; the file plans them)."""
+    scenario = load_scenario("fig7_transition_6dof", ['controller.transition="dash"'])
     built = build_policy(scenario, pogo)
     assert isinstance(built, TrajectoryController)
     tested = figure7_policy
@@ -192,6 +193,9 @@ def test_strip_model_generator_needs_the_full_aerodynamics(tmp_path: Path) -> No
     with pytest.raises(InputError, match=r"simulation\.wind_ned_m_s: .*still air"):
         load_scenario(path)
     path = _edited(tmp_path, 'generator = "strip_model"', 'generator = "point_mass"', source)
+    with pytest.raises(InputError, match=r"controller\.transition: planned transitions need .*strip_model"):
+        load_scenario(path)
+    path = _edited(tmp_path, 'transition = "planned"', 'transition = "dash"', path)
     with pytest.raises(InputError, match=r"controller\.trajectory\.hover_\*: used by .*strip_model"):
         load_scenario(path)
     path = _edited(tmp_path, "hover_ki_per_s3 = 0.1", "hover_ki_per_s3 = 1.1", source)

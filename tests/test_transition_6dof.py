@@ -70,6 +70,16 @@ from tailsitter.safety import SafetyMonitor
 from tailsitter.scenario import load_scenario
 
 DURATION_S = 350.0  # Fig. 7's time axis
+# The generator's dashes across the corridor's gaps: what this module verifies (the built-in
+# scenario plans its transitions: tests/test_transition_planned.py). The scenario's success
+# bounds are the planned flight's; these are the dashes' own, about 1.3 x what they fly.
+DASH = [
+    'controller.transition="dash"',
+    "success.max_x_error_m=7.5",
+    "success.max_z_error_m=12.5",
+    "success.rms_x_error_m=0.8",
+    "success.rms_z_error_m=1.5",
+]
 DEG = math.pi / 180.0
 # A "sudden" change happens within SUDDEN_S, as in test_longitudinal.py: 2.5 pitch time
 # constants, 16-64 times shorter than the path's blends.
@@ -132,8 +142,9 @@ class Flight:
 
 @pytest.fixture(scope="module")
 def flight(figure7_policy: TrajectoryController, tmp_path_factory: pytest.TempPathFactory) -> Flight:
-    """The built-in scenario, run as ``tailsitter run fig7_transition_6dof`` runs it."""
-    result = run(load_scenario("fig7_transition_6dof"), tmp_path_factory.mktemp("fig7_6dof"))
+    """The built-in scenario with its transitions dashed, as ``tailsitter run
+    fig7_transition_6dof --set 'controller.transition="dash"'`` runs it."""
+    result = run(load_scenario("fig7_transition_6dof", DASH), tmp_path_factory.mktemp("fig7_6dof"))
     # The scenario's policy, gain for gain (test_scenario.py pins the two equal).
     controller = figure7_policy
     path = controller.path
@@ -542,7 +553,7 @@ def light_flight(pogo: VehicleParams) -> tuple[dict[str, NDArray[np.float64]], G
     evaluations compiled, bit-identical) under ``model_error``, in the Python loop."""
     light = with_overrides(pogo, {"mass.mass_kg": 0.9 * pogo.mass.mass_kg}, "test")
     scenario = load_scenario(
-        "fig7_transition_6dof", [f"model_error.overrides.mass.mass_kg={light.mass.mass_kg!r}"]
+        "fig7_transition_6dof", [*DASH, f"model_error.overrides.mass.mass_kg={light.mass.mass_kg!r}"]
     )
     sim, policy = build_flight(scenario, scenario.vehicle_params())
     assert sim.params == light
@@ -591,7 +602,7 @@ def test_a_lighter_plant_still_climbs_on_the_path_and_lands(
 
 
 CRUISE_END_S = 165.0  # Fig. 7's level flight ends at 163 s, the pull-up at 167 s
-EARLY_STALL = ["model_error.reynolds=1.6e5"]  # the plant's wing: NACA 0012 at Re 1.6e5
+EARLY_STALL = [*DASH, "model_error.reynolds=1.6e5"]  # the plant's wing: NACA 0012 at Re 1.6e5
 
 
 def test_stall_protection_recovers_a_wing_that_stalls_earlier() -> None:

@@ -24,11 +24,20 @@ from tailsitter.runner import RunResult, run
 from tailsitter.scenario import load_scenario
 
 SCENARIO = "transition_fast_6dof"
+# Its transitions dashed (the scenario plans them: tests/test_transition_planned.py flies
+# that), with the dashes' own success bounds, about 1.3 x what they fly.
+DASH = [
+    'controller.transition="dash"',
+    "success.max_x_error_m=2.25",
+    "success.max_z_error_m=11.0",
+    "success.rms_x_error_m=0.3",
+    "success.rms_z_error_m=1.75",
+]
 
 
 @pytest.fixture(scope="module")
 def flight() -> tuple[RunResult, TrajectoryController]:
-    scenario = load_scenario(SCENARIO)
+    scenario = load_scenario(SCENARIO, DASH)
     policy = build_policy(scenario, scenario.vehicle_params())
     assert isinstance(policy, TrajectoryController)
     return run(scenario, None), policy

@@ -536,8 +536,11 @@ class Transition(PogoTask):
 
     @classmethod
     def scenario_overrides(cls, aero: str) -> list[str]:
-        """Aloft at 20 m on :data:`TRANSITION_PATH`, the time limit its duration; with the
-        hover model the paper's point-mass generator (the strip model inverts the full loads)."""
+        """Aloft at 20 m on :data:`TRANSITION_PATH`, the time limit its duration, the scenario's
+        policy (the controller agent's) dashing across the corridor's gaps (the built-in
+        scenario plans its transitions: a plan per path takes minutes, ``--set
+        'controller.transition="planned"'`` asks for it); with the hover model the paper's
+        point-mass generator (the strip model inverts the full loads)."""
         path = path_from_tables([dict(segment) for segment in TRANSITION_PATH])
         seconds = math.ceil(path.duration_s - 1e-9)  # whole seconds: whole ticks at any integer rate
         segments = ", ".join(_inline(segment) for segment in TRANSITION_PATH)
@@ -547,6 +550,7 @@ class Transition(PogoTask):
             "initial.on_ground=false",
             "initial.altitude_m=20.0",
             f"reference.segments=[{segments}]",
+            'controller.transition="dash"',
         ]
         if aero != "full":
             out.append('controller.trajectory={generator = "point_mass", kp_per_s2 = 1.44, kd_per_s = 2.4}')

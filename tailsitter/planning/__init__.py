@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -86,8 +87,10 @@ def plan_path(
     flight: Callable[[PitchPlane, float], tuple[NDArray[np.float64], float]] | None = None,
     guess: Mapping[str, object] | None = None,
     directions: tuple[bool, ...] = (True, False),
+    until_s: float = math.inf,
 ) -> tuple[Plan, ...]:
-    """Every transition of ``path`` planned, from the cache where a plan of the same
+    """Every transition of ``path`` whose window starts before ``until_s`` (a run's duration:
+    a transition it does not reach is not planned) planned, from the cache where a plan of the same
     fingerprint exists (``section``: the section curves' name and Reynolds number, for it).
     ``flight(model, duration_s)``: a flight of the path on the pitch-plane model, the starting
     guess of the transitions back (flown once, and only if one of them is planned), ``guess``
@@ -95,7 +98,9 @@ def plan_path(
     the tip-overs, False: the transitions back)."""
     plans = []
     flown: tuple[NDArray[np.float64], float] | None = None
-    windows = tuple(w for w in transition_windows(path, settings) if w.forward in directions)
+    windows = tuple(
+        w for w in transition_windows(path, settings) if w.forward in directions and w.start_s < until_s
+    )
     for window in windows:
         key = cache.fingerprint(
             params,
