@@ -144,10 +144,12 @@ def _stage_printer(name: str) -> Callable[[TransitionWindow, str, int, float], N
 
 def _plan_ahead(scenario: Scenario) -> None:
     """Plan (or read from the cache) the transitions a run of ``scenario`` flies, with the
-    planner's stages on stderr, before the run builds its policy on the same plans."""
-    from tailsitter import policies
+    planner's stages on stderr, before the run builds its policy on the same plans. The plant
+    is built first: a vehicle it refuses is named in one line, not planned on."""
+    from tailsitter import policies, runner
 
-    with contextlib.suppress(ValueError):  # the run builds them again, and names what is wrong
+    runner.build_simulator(scenario)
+    with contextlib.suppress(ValueError, ArithmeticError):  # the run builds them again, and says why
         policies.transition_plans(scenario, scenario.vehicle_params(), progress=_stage_printer(scenario.name))
 
 
@@ -251,6 +253,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from tailsitter.scenario import load_scenario
 
     scenario = load_scenario(args.file, args.set, args.seed)
+    if scenario.controller.plans_any:
+        _plan_ahead(scenario)  # building the flight plans it: said, not silent
     check_flight(scenario, Path(args.out) if args.out else None, overwrite=args.overwrite)
     sim, reference = scenario.simulation, scenario.reference
     plant = "the point-mass model" if sim.plant == "longitudinal" else f"{sim.aero} aerodynamics"
