@@ -128,6 +128,11 @@ def _default_out(name: str) -> Path:
     return out
 
 
+def _window_label(name: str, window: TransitionWindow) -> str:
+    """``NAME transition 87-103 s``: a planned transition as the commands name it."""
+    return f"{name} {window.name} {window.segment_start_s:g}-{window.segment_end_s:g} s"
+
+
 def _stage_printer(name: str) -> Callable[[TransitionWindow, str, int, float], None]:
     """The planner's progress as a line per stage of each window (``NAME transition 87-103 s:
     guide 2000 ...``) on stderr."""
@@ -136,8 +141,7 @@ def _stage_printer(name: str) -> Callable[[TransitionWindow, str, int, float], N
     def tick(window: TransitionWindow, stage: str, iteration: int, value: float) -> None:
         if seen.get(window) != stage:
             seen[window] = stage
-            label = f"{name} {window.name} {window.segment_start_s:g}-{window.segment_end_s:g} s"
-            print(f"{label}: {stage} ...", file=sys.stderr, flush=True)
+            print(f"{_window_label(name, window)}: {stage} ...", file=sys.stderr, flush=True)
 
     return tick
 
@@ -510,7 +514,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     folder = RunFolder.claim(out, overwrite=args.overwrite)
     try:
         params = scenario.vehicle_params()
-        labels = {w: f"{scenario.name} {w.name} {w.segment_start_s:g}-{w.segment_end_s:g} s" for w in windows}
         began = time.perf_counter()
         tick = _stage_printer(scenario.name)
         plans = policies.transition_plans(scenario, params, use_cache=not args.no_cache, progress=tick)
@@ -534,7 +537,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             }
             summary["transitions"].append(entry)  # type: ignore[attr-defined]
             print(
-                f"{labels[plan.window]} (window {plan.start_s:g}-{plan.end_s:g} s): predicted worst "
+                f"{_window_label(scenario.name, plan.window)} (window {plan.start_s:g}-{plan.end_s:g} s): "
+                "predicted worst "
                 f"|x| {sx:.2f} m, |z| {sz:.2f} m in the segment, {ex:.2f} / {ez:.2f} m in the window"
                 + (" (from the cache)" if cached else f" (planned in {plan.info['planning_s']:.0f} s)")
             )

@@ -162,7 +162,7 @@ from tailsitter.planning.plan import TrackerWeights
 from tailsitter.planning.settings import PlannerSettings
 from tailsitter.state import InitialState
 from tailsitter.waypoints import Waypoint, WaypointSchedule
-from tailsitter.wind import WindField
+from tailsitter.wind import W20_HEIGHT_M, WindField
 
 
 @dataclasses.dataclass(frozen=True)
@@ -617,10 +617,11 @@ class Scenario:
         the path or vertically at most ``PLANE_WIND_TOLERANCE_M_S``. The component is the
         steady ``simulation.wind_ned_m_s`` plus ``[wind]``'s mean at 6 m."""
         heading = math.radians(self.reference.path_heading_deg)
+        c, s = math.cos(heading), math.sin(heading)
         north, east, down = self.simulation.wind_ned_m_s
-        steady, vertical = north * math.cos(heading) + east * math.sin(heading), abs(down)
-        # [wind] blows *from* from_deg: toward from_deg + 180.
-        mean = -self.wind.speed_6m_m_s * math.cos(math.radians(self.wind.from_deg) - heading)
+        steady, vertical = north * c + east * s, abs(down)
+        mean_north, mean_east, _ = self.wind.mean_ned_m_s(W20_HEIGHT_M).tolist()
+        mean = mean_north * c + mean_east * s
         along = steady + mean
         if abs(along) <= PLANE_WIND_TOLERANCE_M_S and vertical <= PLANE_WIND_TOLERANCE_M_S:
             return

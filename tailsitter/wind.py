@@ -33,6 +33,7 @@ from tailsitter.seeding import stream
 from tailsitter.vectors import mat_vec
 
 FT = 0.3048  # m per ft
+W20_HEIGHT_M = 6.096  # 20 ft: where MIL-F-8785C gives the mean wind (W20), m
 LOW_ALTITUDE_RANGE_FT = (10.0, 1000.0)  # MIL-F-8785C's low-altitude model, clamped to it
 
 
@@ -192,7 +193,7 @@ def one_cosine_gust(distance_m: float, amplitude_m_s: float, length_m: float) ->
 
 
 def log_profile(
-    height_m: float, wind_ref_m_s: float, *, ref_height_m: float = 6.096, roughness_m: float
+    height_m: float, wind_ref_m_s: float, *, ref_height_m: float = W20_HEIGHT_M, roughness_m: float
 ) -> float:
     """The logarithmic wind profile, ``W(h) = W_ref ln(h / z0) / ln(h_ref / z0)`` (MIL-F-8785C
     Sec. 3.7.3.1 with ``h_ref`` = 20 ft and ``z0`` = 0.15 ft for the terminal flight phases, 2 ft
@@ -290,10 +291,12 @@ class WindField:
     def mean_ned_m_s(self, height_m: float) -> NDArray[np.float64]:
         """The sheared mean wind at ``height_m`` above the ground, NED, m/s."""
         if self.profile == "log":
-            speed = log_profile(height_m, self.speed_6m_m_s, ref_height_m=6.096, roughness_m=self.roughness_m)
+            speed = log_profile(
+                height_m, self.speed_6m_m_s, ref_height_m=W20_HEIGHT_M, roughness_m=self.roughness_m
+            )
         elif self.profile == "power":
             speed = power_profile(
-                height_m, self.speed_6m_m_s, ref_height_m=6.096, exponent=self.power_exponent
+                height_m, self.speed_6m_m_s, ref_height_m=W20_HEIGHT_M, exponent=self.power_exponent
             )
         else:
             speed = self.speed_6m_m_s
