@@ -13,6 +13,7 @@ import dataclasses
 import math
 import warnings
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,7 +43,7 @@ from tailsitter.control.trajectory import PointMass, TrajectoryGains
 from tailsitter.control.trajectory_policy import LateralGains, TrajectoryController
 from tailsitter.errors import FastPathWarning, FieldError
 from tailsitter.params import VehicleParams
-from tailsitter.planning import Plan, TransitionWindow, plan_path
+from tailsitter.planning import Plan, TransitionWindow, cache, plan_path
 from tailsitter.planning import pitch_plane as pp
 from tailsitter.planning.pitch_plane import PitchPlane
 from tailsitter.planning.warm_start import fly_policy
@@ -194,13 +195,6 @@ def transition_plans(
         start[pp.THRUST] = start[pp.THRUST_CMD] = 0.0  # standing, the motor off, as on the ground
         return fly_policy(plane, policy, start, duration_s, params.propeller.max_speed_rad_s), policy.rate_hz
 
-    guess = {
-        "policy": "dash",
-        "trajectory": schema.as_table(c.trajectory),
-        "transitions": schema.as_table(c.transitions),
-        "attitude": schema.as_table(c.attitude),
-        "rate_hz": c.rate_hz,
-    }
     return plan_path(
         params,
         model,
@@ -212,10 +206,30 @@ def transition_plans(
         use_cache=use_cache,
         progress=progress,
         flight=flight,
-        guess=guess,
+        guess=starting_guess_shape(scenario),
         directions=c.planned_directions,
         until_s=scenario.simulation.duration_s,
     )
+
+
+def starting_guess_shape(scenario: Scenario) -> dict[str, object]:
+    """What shapes a transition back's flown starting guess, for the plan's fingerprint: every
+    controller key but the planner's, the tracker's and the transitions' choice (the guess is
+    the dash whatever they say), and the code of the policy. The inner loop was missing once:
+    an INDI run cached its guess's plan under the model loop's key, and the next run of the
+    model loop flew it."""
+    flown_by = schema.as_table(scenario.controller)
+    for key in ("planner", "tracker", "transition", "transition_back"):
+        flown_by.pop(key, None)
+    return {"policy": "dash", "controller": flown_by, "code": _policy_code_digest()}
+
+
+def _policy_code_digest() -> str:
+    """The source of what flies a transition back's starting guess: the controllers, the
+    aerodynamics their designs read, and this module."""
+    package = Path(__file__).parent
+    files = sorted([*(package / "control").glob("*.py"), *(package / "aero").glob("*.py")])
+    return cache.source_digest([*files, Path(__file__)])
 
 
 def _trajectory(scenario: Scenario, params: VehicleParams) -> Policy:

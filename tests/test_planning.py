@@ -27,6 +27,7 @@ from tailsitter.planning.plan import Plan, TrackerWeights, alpha_forms, tracking
 from tailsitter.planning.problem import TransitionWindow, build_problem, transition_windows
 from tailsitter.planning.settings import BackTerms, PlannerSettings
 from tailsitter.plant.simulator import Simulator
+from tailsitter.policies import starting_guess_shape
 from tailsitter.scenario import load_scenario
 from tailsitter.state import Command, InitialState
 
@@ -324,6 +325,26 @@ def test_the_fingerprint_follows_vehicle_path_and_settings(
     )
     assert key(tracker=tick_only) == base
     assert set(TrackerWeights.TICK_ONLY) < {f.name for f in dataclasses.fields(TrackerWeights)}
+
+
+def test_the_flown_starting_guess_is_fingerprinted_by_what_flies_it() -> None:
+    """A transition back starts from today's policy flown on the model, so its plan's key
+    follows every key of that policy (the inner loop among them: an INDI run once cached its
+    plan under the model loop's key) and not the planner's, the tracker's or the choice of
+    dash or plan (the guess is the dash either way)."""
+    base = starting_guess_shape(load_scenario("fig7_transition_6dof"))
+    for change in (
+        'controller.inner="indi"',
+        "controller.attitude.natural_frequency_rad_s=[9.0, 9.0, 6.0]",
+        "controller.rate_hz=200.0",
+    ):
+        assert starting_guess_shape(load_scenario("fig7_transition_6dof", [change])) != base, change
+    for change in (
+        "controller.tracker.stall_guard_deg=9.0",
+        "controller.planner.minimax_rounds=2",
+        'controller.transition="dash"',
+    ):
+        assert starting_guess_shape(load_scenario("fig7_transition_6dof", [change])) == base, change
 
 
 def test_a_transition_back_has_its_own_stall_terms(

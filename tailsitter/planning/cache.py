@@ -16,7 +16,7 @@ import dataclasses
 import hashlib
 import json
 import os
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +25,16 @@ from tailsitter.aero import native_strips
 from tailsitter.paths import LongitudinalPath, segment_as_table
 from tailsitter.planning.plan import Plan
 
-_SOURCES = ("pitch_plane.py", "ilqr.py", "problem.py", "planner.py", "plan.py", "settings.py", "cache.py")
+_SOURCES = (
+    "pitch_plane.py",
+    "ilqr.py",
+    "problem.py",
+    "planner.py",
+    "plan.py",
+    "settings.py",
+    "cache.py",
+    "warm_start.py",
+)
 
 
 def cache_dir() -> Path:
@@ -38,14 +47,18 @@ def cache_dir() -> Path:
     return base / "tailsitter" / "plans"
 
 
-def _code_digest() -> str:
-    here = Path(__file__).parent
+def source_digest(files: Iterable[Path]) -> str:
+    """A SHA-256 over the files' names and bytes, in the order given."""
     h = hashlib.sha256()
-    for name in (*_SOURCES, Path(native_strips.__file__).name):
-        source = here / name if name in _SOURCES else Path(native_strips.__file__)
-        h.update(name.encode())
+    for source in files:
+        h.update(source.name.encode())
         h.update(source.read_bytes())
     return h.hexdigest()
+
+
+def _code_digest() -> str:
+    here = Path(__file__).parent
+    return source_digest([*(here / name for name in _SOURCES), Path(native_strips.__file__)])
 
 
 def fingerprint(
