@@ -535,11 +535,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "planning_s": plan.info.get("planning_s"),
                 "fingerprint": plan.info.get("fingerprint"),
             }
+            offset = plan.info.get("clock_offset_s")
+            timing = ""
+            if offset is not None:  # free timing: the errors are to the path at the plan's clock
+                entry["clock_offset_s"] = offset
+                timing = f", to the path at the plan's own clock (at most {offset:.2f} s off its time)"
             summary["transitions"].append(entry)  # type: ignore[attr-defined]
             print(
                 f"{_window_label(scenario.name, plan.window)} (window {plan.start_s:g}-{plan.end_s:g} s): "
                 "predicted worst "
                 f"|x| {sx:.2f} m, |z| {sz:.2f} m in the segment, {ex:.2f} / {ez:.2f} m in the window"
+                + timing
                 + (" (from the cache)" if cached else f" (planned in {plan.info['planning_s']:.0f} s)")
             )
         summary["wall_time_s"] = time.perf_counter() - began

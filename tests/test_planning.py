@@ -24,7 +24,13 @@ from tailsitter.paths import Climb, Hover, LongitudinalPath, Transition, figure7
 from tailsitter.planning import cache, ilqr
 from tailsitter.planning import pitch_plane as pp
 from tailsitter.planning.plan import Plan, TrackerWeights, alpha_forms, tracking_gains
-from tailsitter.planning.problem import TransitionWindow, build_problem, transition_windows
+from tailsitter.planning.problem import (
+    CLOCK_RAMP_S,
+    TransitionWindow,
+    build_problem,
+    guide_guess,
+    transition_windows,
+)
 from tailsitter.planning.settings import BackTerms, PlannerSettings
 from tailsitter.plant.simulator import Simulator
 from tailsitter.policies import starting_guess_shape
@@ -110,6 +116,90 @@ def test_ilqr_meets_the_bounded_least_squares_optimum() -> None:
     assert np.abs(solution.controls).max() <= 0.05 + 1e-15
     # Both are within solver tolerances of the same convex optimum.
     assert solution.cost == pytest.approx(optimum, rel=1e-7)
+
+
+@numba.njit(cache=False)  # type: ignore[untyped-decorator]
+def timed_double_integrator(
+    s: NDArray[np.float64], u: NDArray[np.float64], d: NDArray[np.float64], out: NDArray[np.float64]
+) -> None:
+    """The double integrator above with a path's clock in s[3], its rate's excess in s[4]
+    ramped by u[1] (pitch_plane.timed_knot's rule)."""
+    double_integrator(s, u, d, out)
+    out[3] = s[3] + DT * (1.0 + s[4] + 0.5 * u[1])
+    out[4] = s[4] + u[1]
+
+
+def test_the_timed_stage_terms_gradient_is_the_costs() -> None:
+    """Free timing's stage cost, measured against a tabled path at the state's clock: its
+    gradient matches central differences of the cost itself (inside a grid interval, where
+    the linear table is smooth), including the clock's column, -2 W e r'(tau)."""
+    grid = np.linspace(0.0, 2.0, 41)
+    table = np.column_stack([grid, np.sin(grid), grid**2])  # two timed states
+    clock = np.array([2, 0, 1], dtype=np.int64)  # clock in x[2], timing x[0] and x[1]
+    reference, weights = np.zeros((3, 3)), np.array([[3.0, 5.0, 0.0]] * 3)
+
+    def cost(x: NDArray[np.float64]) -> float:
+        g, h = np.zeros(3), np.zeros((3, 3))
+        value: float = ilqr.stage_terms(0.0, x, 1, reference, weights, clock, table, g, h, False)
+        return value
+
+    x = np.array([0.3, 0.9, 1.0125])  # the clock mid-interval (1.0 + 0.0125)
+    gx, hxx = np.zeros(3), np.zeros((3, 3))
+    ilqr.stage_terms(0.0, x, 1, reference, weights, clock, table, gx, hxx, True)
+    # The cost by hand: r = the table interpolated at tau = 1.0125.
+    r0 = np.interp(x[2], grid, table[:, 1])
+    r1 = np.interp(x[2], grid, table[:, 2])
+    assert cost(x) == pytest.approx(3.0 * (x[0] - r0) ** 2 + 5.0 * (x[1] - r1) ** 2, rel=1e-14)
+    for i in range(3):
+        e = np.zeros(3)
+        e[i] = 1e-6
+        assert gx[i] == pytest.approx((cost(x + e) - cost(x - e)) / 2e-6, rel=1e-6, abs=1e-9)
+    # The last knot is never timed (the window ends on the path's own time).
+    last = ilqr.stage_terms(0.0, x, 2, reference, weights, clock, table, gx, hxx, False)
+    assert last == pytest.approx(3.0 * 0.3**2 + 5.0 * 0.9**2, rel=1e-14)
+
+
+def test_free_timing_follows_a_path_too_fast_for_the_vehicle() -> None:
+    """A path that accelerates at 1.5 m/s^2, a vehicle bounded to 1: on the path's timing it
+    falls behind, t^2 / 4 m by t; with its own clock it can stay on the path, the clock
+    running at sqrt(1 / 1.5) = 0.816 of real time or slower (x = a t^2 / 2 on the path's
+    0.75 tau^2 needs a = 1.5 (tau')^2 <= 1). So with the clock's rate free within +-0.3 the
+    position error at the clock vanishes and the vehicle keeps a <= 1."""
+    n = 60
+    times = DT * np.arange(n + 1)
+    grid = np.linspace(0.0, 8.0, 801)
+    table = np.column_stack([grid, 0.75 * grid**2])
+    x0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0])
+    w = np.zeros((n + 1, 5))
+    w[:, 0] = 10.0 * DT
+    reference = np.zeros((n + 1, 5))
+    reference[:, 0], reference[:, 3] = 0.75 * times**2, times
+    control_weights = np.full((n, 2), 1e-3)
+    fixed = ilqr.Cost(reference, w, control_weights)
+    timed = ilqr.Cost(reference, w, control_weights, clock=np.array([3, 0], dtype=np.int64), path_table=table)
+    bounds = ilqr.Bounds((2, 4), (-1.0, -0.3), (1.0, 0.3), (0.2, 0.03))
+    guess_x, guess_u = np.tile(x0, (n + 1, 1)), np.zeros((n, 2))
+    on_time = ilqr.solve(
+        timed_double_integrator, np.zeros(1), x0, guess_x, guess_u, fixed, bounds, iterations=100
+    )
+    free = ilqr.solve(
+        timed_double_integrator, np.zeros(1), x0, guess_x, guess_u, timed, bounds, iterations=200
+    )
+    for solution in (on_time, free):  # the bounds hold
+        assert np.abs(solution.states[:, 2]).max() <= 1.0 + 1e-12
+        assert np.abs(solution.states[:, 4]).max() <= 0.3 + 1e-12
+    late = slice(n // 2, n)  # past the ramps of the start
+    behind = on_time.states[late, 0] - 0.75 * times[late] ** 2
+    on_path = free.states[late, 0] - 0.75 * free.states[late, 3] ** 2
+    # On time the vehicle trails by about t^2 / 4 (1.5 - 1 of acceleration), 0.56-2.2 m here.
+    assert behind.max() < -0.5
+    # On its clock it stays within 2 cm: the ramps of the first knots are all it misses.
+    assert np.abs(on_path).max() < 0.02
+    # The clock's mean rate there: the acceleration bound's, sqrt(1 / 1.5) (the rate moves
+    # knot to knot by its step about that mean; 1% is a tenth of the bound's margin).
+    rate = (free.states[n, 3] - free.states[n // 2, 3]) / (times[n] - times[n // 2])
+    assert rate == pytest.approx(math.sqrt(1.0 / 1.5), rel=0.01)
+    assert free.states[late, 2].mean() == pytest.approx(1.0, abs=0.01)  # on the bound
 
 
 @pytest.fixture(scope="module")
@@ -378,6 +468,86 @@ def test_the_transition_backs_stall_terms_are_checked_in_a_scenario() -> None:
         )
 
 
+@pytest.mark.parametrize(
+    ("guess", "sign"), [("flight", 0.0), ("flare", 0.0), ("zoom", 1.0), ("descent", -1.0)]
+)
+def test_a_transition_backs_guide_rises_or_dips_by_its_height(
+    pogo: tuple[vehicle.VehicleParams, SegmentModel, pp.PitchPlane], guess: str, sign: float
+) -> None:
+    """The guide of a zoom stands ``guess_height_m`` above the path at the middle of the
+    pull-up and transition back (a half sine: sin^2(pi / 2) = 1), a descent's as far below,
+    a flare's on it, and nothing outside the two segments; the guess starts along it, and
+    the guided cost's reference is raised by it. A tip-over's guide is never raised."""
+    _, _, model = pogo
+    settings = PlannerSettings(transition_back=BackTerms(guess=guess, guess_height_m=2.5))  # type: ignore[arg-type]
+    tip_over, back = transition_windows(figure7_path(), settings)
+    assert not build_problem(model, figure7_path(), tip_over, settings).guide_height_m.any()
+    problem = build_problem(model, figure7_path(), back, settings)
+    t, height = problem.times_s, problem.guide_height_m
+    middle = np.argmin(np.abs(t - 0.5 * (back.segment_start_s + back.segment_end_s)))
+    # The knots are 0.05 s apart, so the middle knot is within 0.025 s of the crest:
+    # 1 - sin^2 is at most (pi 0.025 / 14)^2 there, under 1e-4.
+    assert height[middle] == pytest.approx(2.5 * sign, abs=1e-4)
+    outside = (t <= back.segment_start_s) | (t >= back.segment_end_s)
+    assert np.abs(height[outside]).max() < 1e-12
+    states, _ = guide_guess(problem)
+    assert np.allclose(states[1:, pp.Z], problem.reference[1:, pp.Z] + height[1:], rtol=0.0, atol=1e-12)
+    guided = problem.cost(guide_weight=1.0).reference[:, pp.Z]
+    assert np.array_equal(guided, problem.reference[:, pp.Z] + height)
+    assert np.array_equal(problem.cost().reference[:, pp.Z], problem.reference[:, pp.Z])
+
+
+def test_free_timing_adds_the_paths_clock_to_the_problem(
+    pogo: tuple[vehicle.VehicleParams, SegmentModel, pp.PitchPlane],
+) -> None:
+    """Free timing's problem: the pitch plane's states and the clock's two after them, the
+    clock starting and ending on time, its rate bounded by ``free_timing_rate`` and reached
+    in CLOCK_RAMP_S, the path tabled as far as the clock can run; its knot map is the pitch
+    plane's with the clock gaining dt (1 + rate + step / 2). With the rate at 0 the problem is
+    the fixed timing's, unchanged."""
+    _, _, model = pogo
+    tip_over, _ = transition_windows(figure7_path(), PlannerSettings())
+    fixed = build_problem(model, figure7_path(), tip_over, PlannerSettings())
+    assert not fixed.free_timing
+    assert fixed.knot is pp.knot
+    settings = PlannerSettings(free_timing_rate=0.3)
+    timed = build_problem(model, figure7_path(), tip_over, settings)
+    assert timed.free_timing
+    assert timed.knot is pp.timed_knot
+    assert timed.start.shape == (pp.N_STATE + 2,)
+    assert (timed.start[pp.CLOCK], timed.end[pp.CLOCK]) == (tip_over.start_s, tip_over.end_s)
+    assert np.array_equal(timed.reference[:, : pp.N_STATE], fixed.reference)
+    assert timed.bounds.command_index[-1] == pp.CLOCK_RATE
+    assert (timed.bounds.low[-1], timed.bounds.high[-1]) == (-0.3, 0.3)
+    assert timed.bounds.step[-1] == pytest.approx(0.3 * settings.knot_s / CLOCK_RAMP_S, rel=1e-15)
+    span = tip_over.end_s - tip_over.start_s
+    assert timed.path_table[0, 0] <= tip_over.start_s - 0.3 * span or timed.path_table[0, 0] == 0.0
+    assert timed.path_table[-1, 0] >= tip_over.end_s + 0.3 * span
+    state = timed.start.copy()
+    state[pp.CLOCK_RATE] = 0.1
+    step = np.array([0.01, 0.002, 0.004])
+    out, plain = np.empty(pp.N_STATE + 2), np.empty(pp.N_STATE)
+    pp.timed_knot(state, step, model.dynamics, out)
+    pp.knot(state[: pp.N_STATE].copy(), step[:2].copy(), model.dynamics, plain)
+    assert np.array_equal(out[: pp.N_STATE], plain)
+    dt = model.knot_s
+    assert out[pp.CLOCK] == state[pp.CLOCK] + dt * (1.0 + 0.1 + 0.5 * 0.004)
+    assert out[pp.CLOCK_RATE] == 0.1 + 0.004
+    # Each direction has its own: a tip-over's key leaves the transitions back on time.
+    _, back = transition_windows(figure7_path(), settings)
+    assert not build_problem(model, figure7_path(), back, settings).free_timing
+    back_only = PlannerSettings(transition_back=BackTerms(free_timing_rate=0.2))
+    assert build_problem(model, figure7_path(), back, back_only).bounds.high[-1] == 0.2
+    assert not build_problem(model, figure7_path(), tip_over, back_only).free_timing
+
+
+def test_a_transition_backs_guess_is_checked_in_a_scenario() -> None:
+    with pytest.raises(InputError, match=r"controller\.planner\.transition_back\.guess"):
+        load_scenario("fig7_transition_6dof", ['controller.planner.transition_back.guess="loop"'])
+    with pytest.raises(InputError, match=r"controller\.planner\.transition_back\.guess_height_m"):
+        load_scenario("fig7_transition_6dof", ["controller.planner.transition_back.guess_height_m=0"])
+
+
 def _tiny_plan() -> Plan:
     window = TransitionWindow(True, 1.0, 2.0, 0.0, 3.0)
     knots = np.linspace(0.0, 3.0, 4)
@@ -639,7 +809,7 @@ def test_a_rollout_is_abandoned_only_past_its_limit(
     _, _, model = pogo
     settings = PlannerSettings()
     cost, bounds, start, n = _hop_problem(model, settings)
-    arrays = (cost.reference, cost.weights, cost.control_weights, cost.soft, cost.stall)
+    arrays = cost.arrays()
     xs = np.tile(start, (n + 1, 1))
     us = np.zeros((n, 2))
     feedforward = np.full((n, 2), 0.01)

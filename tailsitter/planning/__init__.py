@@ -20,6 +20,7 @@ from tailsitter.aero.segments import SegmentModel
 from tailsitter.params import VehicleParams
 from tailsitter.paths import LongitudinalPath
 from tailsitter.planning import cache
+from tailsitter.planning import pitch_plane as pp
 from tailsitter.planning.pitch_plane import PitchPlane
 from tailsitter.planning.plan import Plan, TrackerWeights, tracking_gains
 from tailsitter.planning.planner import Progress, solve_transition
@@ -52,12 +53,15 @@ def plan_window(
     began = time.perf_counter()
     model = PitchPlane.from_vehicle(params, aero, settings.knot_s, settings.substeps)
     solved = solve_transition(model, path, window, settings, progress, flight)
+    # The vehicle's states and commands (under free timing the clock's columns are the
+    # planner's, not the vehicle's).
+    states, controls = solved.states[:, : pp.N_STATE], solved.controls[:, : pp.N_CONTROL]
     nominal, gains = tracking_gains(
-        model, solved.states, solved.controls, settings.knot_s, control_s, tracker, window.forward
+        model, states, controls, settings.knot_s, control_s, tracker, window.forward
     )
     times = solved.problem.times_s
     control_times = times[0] + control_s * np.arange(nominal.shape[0])
-    reference = solved.problem.reference[:, :2].copy()
+    reference = solved.problem.path_at(solved.states)
     info = {
         "stages": [list(s) for s in solved.stages],
         "kept": solved.kept,
@@ -69,7 +73,9 @@ def plan_window(
         "knot_s": settings.knot_s,
         "control_s": control_s,
     }
-    return Plan(window, times, solved.states, reference, control_times, nominal, gains, info)
+    if solved.problem.free_timing:
+        info["clock_offset_s"] = float(np.abs(solved.states[:, pp.CLOCK] - times).max())
+    return Plan(window, times, np.ascontiguousarray(states), reference, control_times, nominal, gains, info)
 
 
 def plan_path(
@@ -98,6 +104,8 @@ def plan_path(
     the tip-overs, False: the transitions back)."""
     plans = []
     flown: tuple[NDArray[np.float64], float] | None = None
+    if settings.transition_back.guess != "flight":  # a guide, not a flight, starts the backs
+        flight, guess = None, None
     windows = tuple(
         w for w in transition_windows(path, settings) if w.forward in directions and w.start_s < until_s
     )

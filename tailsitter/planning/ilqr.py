@@ -170,13 +170,28 @@ class Bounds:
 class Cost:
     """The cost's arrays: ``reference`` and ``weights`` (N+1, n), ``control_weights`` (N, m),
     ``soft`` rows ``(state index, low, high, weight)``, ``stall`` ``(pitch index, x' index,
-    z' index, alpha_max rad, speed from m/s, speed to m/s, weight)`` (weight 0: none)."""
+    z' index, alpha_max rad, speed from m/s, speed to m/s, weight)`` (weight 0: none).
+    ``clock`` and ``path_table``: free timing (empty ``clock``: none), see :func:`stage_terms`."""
 
     reference: NDArray[np.float64]
     weights: NDArray[np.float64]
     control_weights: NDArray[np.float64]
     soft: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.zeros((0, 4)))
     stall: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.zeros(7))
+    clock: NDArray[np.int64] = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    path_table: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.zeros((1, 1)))
+
+    def arrays(self) -> tuple[NDArray[Any], ...]:
+        """The arrays in the order the compiled passes take them."""
+        return (
+            self.reference,
+            self.weights,
+            self.control_weights,
+            self.soft,
+            self.stall,
+            self.clock,
+            self.path_table,
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -309,6 +324,74 @@ def hinges(
 
 
 @_njit  # type: ignore[untyped-decorator]
+def stage_terms(
+    cost: float,
+    x: NDArray[np.float64],
+    k: int,
+    reference: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    clock: NDArray[np.int64],
+    path_table: NDArray[np.float64],
+    gx: NDArray[np.float64],
+    hxx: NDArray[np.float64],
+    derivatives: bool,
+) -> float:
+    """``cost`` plus knot ``k``'s ``sum_i W_ki (x_i - r_i)^2``; with ``derivatives`` (then the
+    cost is returned as given) its gradient and Gauss-Newton Hessian added to ``gx``, ``hxx``.
+
+    Free timing (``clock`` = ``(c, i_1 .. i_p)``, at the knots before the last): the states
+    ``i_j`` are measured against the path at the state's own clock ``tau = x_c`` instead of at
+    the knot's time, ``r_j(tau)`` linear in ``path_table`` (rows ``(t, r_1 .. r_p)`` on a
+    uniform grid, held at its ends), so the residual's derivative in tau is ``-r_j'(tau)``.
+    """
+    timed = clock.shape[0] > 0 and k < reference.shape[0] - 1
+    if not timed:
+        for i in range(x.shape[0]):
+            if derivatives:
+                gx[i] += 2.0 * weights[k, i] * (x[i] - reference[k, i])
+                hxx[i, i] += 2.0 * weights[k, i]
+            else:
+                e = x[i] - reference[k, i]
+                cost += weights[k, i] * e * e
+        return cost
+    c = clock[0]
+    tau = x[c]
+    rows = path_table.shape[0]
+    t0 = path_table[0, 0]
+    h = path_table[1, 0] - t0
+    place = (tau - t0) / h
+    if place <= 0.0:
+        j, frac, slopes = 0, 0.0, False
+    elif place >= rows - 1:
+        j, frac, slopes = rows - 1, 0.0, False
+    else:
+        j = int(place)  # place > 0: the floor
+        frac, slopes = tau - path_table[j, 0], True
+    for i in range(x.shape[0]):
+        column = -1
+        for a in range(1, clock.shape[0]):
+            if clock[a] == i:
+                column = a
+        if column < 0:
+            r, slope = reference[k, i], 0.0
+        else:
+            slope = (path_table[j + 1, column] - path_table[j, column]) / h if slopes else 0.0
+            r = path_table[j, column] + slope * frac
+        w, e = weights[k, i], x[i] - r
+        if derivatives:
+            gx[i] += 2.0 * w * e
+            hxx[i, i] += 2.0 * w
+            if slope != 0.0:
+                gx[c] -= 2.0 * w * e * slope
+                hxx[i, c] -= 2.0 * w * slope
+                hxx[c, i] -= 2.0 * w * slope
+                hxx[c, c] += 2.0 * w * slope * slope
+        else:
+            cost += w * e * e
+    return cost
+
+
+@_njit  # type: ignore[untyped-decorator]
 def total_cost(
     xs: NDArray[np.float64],
     us: NDArray[np.float64],
@@ -317,6 +400,8 @@ def total_cost(
     control_weights: NDArray[np.float64],
     soft: NDArray[np.float64],
     stall: NDArray[np.float64],
+    clock: NDArray[np.int64],
+    path_table: NDArray[np.float64],
 ) -> float:
     """J of the module notes."""
     n_knots, m = us.shape
@@ -327,9 +412,7 @@ def total_cost(
         for i in range(m):
             cost += control_weights[k, i] * us[k, i] * us[k, i]
     for k in range(1, n_knots + 1):
-        for i in range(n):
-            e = xs[k, i] - reference[k, i]
-            cost += weights[k, i] * e * e
+        cost = stage_terms(cost, xs[k], k, reference, weights, clock, path_table, gx, hxx, False)
         cost += hinges(xs[k], soft, stall, gx, hxx)
     return cost
 
@@ -391,6 +474,8 @@ def backward(
     control_weights: NDArray[np.float64],
     soft: NDArray[np.float64],
     stall: NDArray[np.float64],
+    clock: NDArray[np.int64],
+    path_table: NDArray[np.float64],
     a: NDArray[np.float64],
     b: NDArray[np.float64],
     mu: float,
@@ -406,9 +491,7 @@ def backward(
     n_knots, m = us.shape
     n = xs.shape[1]
     vx, vxx = np.zeros(n), np.zeros((n, n))
-    for i in range(n):
-        vx[i] = 2.0 * weights[n_knots, i] * (xs[n_knots, i] - reference[n_knots, i])
-        vxx[i, i] = 2.0 * weights[n_knots, i]
+    stage_terms(0.0, xs[n_knots], n_knots, reference, weights, clock, path_table, vx, vxx, True)
     hinges(xs[n_knots], soft, stall, vx, vxx)
     d1 = d2 = 0.0
     for k in range(n_knots - 1, -1, -1):
@@ -450,9 +533,7 @@ def backward(
         vxx = qxx + tmat_mul(gain, mat_mul(quu, gain)) + kq + kq.T
         vxx = 0.5 * (vxx + vxx.T)
         if k >= 1:
-            for i in range(n):
-                vx[i] += 2.0 * weights[k, i] * (xs[k, i] - reference[k, i])
-                vxx[i, i] += 2.0 * weights[k, i]
+            stage_terms(0.0, xs[k], k, reference, weights, clock, path_table, vx, vxx, True)
             hinges(xs[k], soft, stall, vx, vxx)
     return d1, d2
 
@@ -478,6 +559,8 @@ def forward(
     control_weights: NDArray[np.float64],
     soft: NDArray[np.float64],
     stall: NDArray[np.float64],
+    clock: NDArray[np.int64],
+    path_table: NDArray[np.float64],
     limit: float,
 ) -> bool:
     """The nonlinear rollout of ``us + alpha k + K (x - xs)``, clamped to the box; False if
@@ -501,9 +584,9 @@ def forward(
                 return False
         for i in range(m):
             so_far += control_weights[k, i] * u[i] * u[i]
-        for i in range(n):
-            e = new_xs[k + 1, i] - reference[k + 1, i]
-            so_far += weights[k + 1, i] * e * e
+        so_far = stage_terms(
+            so_far, new_xs[k + 1], k + 1, reference, weights, clock, path_table, gx, hxx, False
+        )
         so_far += hinges(new_xs[k + 1], soft, stall, gx, hxx)
         if so_far > limit:
             return False
@@ -540,7 +623,7 @@ def solve(
     x0 = np.asarray(x0, dtype=np.float64)
     n_knots, m = us.shape
     n = xs.shape[1]
-    arrays = (cost.reference, cost.weights, cost.control_weights, cost.soft, cost.stall)
+    arrays = cost.arrays()
     box = bounds.arrays()
     rolled_out = feasible  # xs is the rollout of us
     if feasible:

@@ -65,6 +65,8 @@ STATE_NAMES = (
 N_STATE = len(STATE_NAMES)
 N_CONTROL = 2  # the knot's steps of (thrust_cmd_fraction, elevator_cmd_rad)
 PHYSICAL = 8  # the states the vehicle has (the rest are the commands)
+# Free timing (timed_knot): the path's clock and its rate's excess over real time, after the rest.
+CLOCK, CLOCK_RATE = N_STATE, N_STATE + 1
 
 # The constants' layout (PitchPlane.constants).
 C_MASS, C_GRAVITY, C_IYY, C_MAX_THRUST, C_MOTOR_TAU, C_SERVO_TAU, C_KNOT, C_SUBSTEPS = range(8)
@@ -168,6 +170,18 @@ def knot(s: NDArray[np.float64], u: NDArray[np.float64], d: Dynamics, out: NDArr
     out[ELEVATOR] = lag(elevator0, cmd_e, slope_e, dt, tau_s)
     out[THRUST_CMD] = cmd_t + u[0]
     out[ELEVATOR_CMD] = cmd_e + u[1]
+
+
+@_njit  # type: ignore[untyped-decorator]
+def timed_knot(s: NDArray[np.float64], u: NDArray[np.float64], d: Dynamics, out: NDArray[np.float64]) -> None:
+    """:func:`knot` with the path's clock carried along (free timing): ``s[CLOCK]``, s, is
+    where on the path's timing the vehicle is, and runs at ``1 + s[CLOCK_RATE]`` times real
+    time; the rate is a command like the others, ramped over the knot by the third step
+    ``u[2]``, so the clock gains ``dt (1 + rate + u[2] / 2)`` (exact for the ramp)."""
+    knot(s, u, d, out)
+    dt = d.constants[C_KNOT]
+    out[CLOCK] = s[CLOCK] + dt * (1.0 + s[CLOCK_RATE] + 0.5 * u[2])
+    out[CLOCK_RATE] = s[CLOCK_RATE] + u[2]
 
 
 @dataclasses.dataclass(frozen=True)

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from tailsitter.paths import LongitudinalPath
 from tailsitter.planning import ilqr
 from tailsitter.planning import pitch_plane as pp
-from tailsitter.planning.problem import Problem, TransitionWindow, build_problem, guide_guess
+from tailsitter.planning.problem import Problem, TransitionWindow, build_problem, guide_guess, with_clock
 from tailsitter.planning.settings import PlannerSettings
 from tailsitter.planning.warm_start import knots_from_flight
 
@@ -47,9 +47,8 @@ class Solved:
     kept: str = ""  # the stage whose trajectory this is (the best against the tolerances)
 
     def errors_m(self) -> NDArray[np.float64]:
-        """(x, z) error to the path at every knot, m."""
-        reference = self.problem.reference
-        return self.states[:, [pp.X, pp.Z]] - reference[:, [pp.X, pp.Z]]
+        """(x, z) error to the path at every knot (under free timing at the plan's clock), m."""
+        return self.problem.errors_m(self.states)
 
 
 def minimax_scale(errors_m: NDArray[np.float64], power: float, knot_s: float) -> NDArray[np.float64]:
@@ -81,12 +80,16 @@ def solve_transition(
     of the model), then optimised, with no guide."""
     model = model.with_knot(settings.knot_s, settings.substeps)
     problem = build_problem(model, path, window, settings)
-    warm = flight is not None and not window.forward
+    warm = flight is not None and not window.forward and settings.transition_back.guess == "flight"
     if warm:
         assert flight is not None
-        states, controls = knots_from_flight(flight[0], flight[1], problem.times_s, problem.bounds.step)
+        step = problem.bounds.step[: pp.N_CONTROL]
+        states, controls = knots_from_flight(flight[0], flight[1], problem.times_s, step)
         low, high = problem.bounds.low[1], problem.bounds.high[1]
         states[:, pp.ELEVATOR_CMD] = np.clip(states[:, pp.ELEVATOR_CMD], low, high)
+        if problem.free_timing:  # the flight on time: the clock's rate steps none
+            states = with_clock(problem, states)
+            controls = np.column_stack([controls, np.zeros(controls.shape[0])])
         states[0] = problem.start
     else:
         states, controls = guide_guess(problem)
@@ -101,7 +104,7 @@ def solve_transition(
                 progress(stage, iteration, value)
 
         solution = ilqr.solve(
-            pp.knot,
+            problem.knot,
             model.dynamics,
             problem.start,
             states,
@@ -125,7 +128,7 @@ def solve_transition(
             run(f"guide {weight:g}", problem.cost(guide_weight=weight))
     best = (problem.worst_ratio(states), stages[-1][0], states, controls)
     for r in range(settings.minimax_rounds):
-        errors = states[:, [pp.X, pp.Z]] - problem.reference[:, [pp.X, pp.Z]]
+        errors = problem.errors_m(states)
         run(f"minimax {r + 1}", problem.cost(minimax_scale(errors, settings.minimax_power, settings.knot_s)))
         ratio = problem.worst_ratio(states)
         if ratio < best[0]:  # ties keep the earlier round

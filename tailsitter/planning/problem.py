@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -97,11 +98,41 @@ class Problem:
     bounds: ilqr.Bounds
     guide_pitch_rad: NDArray[np.float64]
     tolerance_m: NDArray[np.float64]  # (N+1, 2): each knot's (x, z) tolerance, m
+    guide_height_m: NDArray[np.float64]  # (N+1,): the guide's height above the path, m
+    # Free timing (empty clock: the timing fixed): ilqr.Cost's clock and path_table.
+    clock: NDArray[np.int64] = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    path_table: NDArray[np.float64] = dataclasses.field(default_factory=lambda: np.zeros((1, 1)))
+
+    @property
+    def free_timing(self) -> bool:
+        return bool(self.clock.shape[0] > 0)
+
+    @property
+    def knot(self) -> Any:
+        """The knot map: the pitch plane's, with the path's clock carried along under free timing."""
+        return pp.timed_knot if self.free_timing else pp.knot
+
+    def path_at(self, states: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The path's (x, z) each knot is measured against, m: at the knot's time, or under
+        free timing at the states' own clock (the last knot on time: its end state)."""
+        reference = self.reference[:, [pp.X, pp.Z]].copy()
+        if self.free_timing:
+            t = self.path_table[:, 0]
+            clock = states[:-1, pp.CLOCK]
+            for column, index in ((0, pp.X), (1, pp.Z)):
+                table_column = list(self.clock[1:]).index(index) + 1
+                reference[:-1, column] = np.interp(clock, t, self.path_table[:, table_column])
+        return reference
+
+    def errors_m(self, states: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(x, z) error to the path at every knot (see :meth:`path_at`), m."""
+        errors: NDArray[np.float64] = states[:, [pp.X, pp.Z]] - self.path_at(states)
+        return errors
 
     def worst_ratio(self, states: NDArray[np.float64]) -> float:
         """The largest error to the path against its knot's tolerance,
         ``max_k max(|e_x| / t_x, |e_z| / t_z)`` (see PlannerSettings)."""
-        errors = np.abs(states[:, [pp.X, pp.Z]] - self.reference[:, [pp.X, pp.Z]])
+        errors = np.abs(self.errors_m(states))
         return float((errors / self.tolerance_m).max())
 
     def cost(self, position_scale: NDArray[np.float64] | None = None, guide_weight: float = 0.0) -> ilqr.Cost:
@@ -113,14 +144,23 @@ class Problem:
             weights[:, pp.Z] *= position_scale
         if guide_weight > 0.0:
             reference[:-1, pp.PITCH] = self.guide_pitch_rad[:-1]
+            reference[:, pp.Z] += self.guide_height_m
             weights[:-1, pp.PITCH] += guide_weight * (self.times_s[1] - self.times_s[0])
-        return ilqr.Cost(reference, weights, self.control_weights, stall=self.stall)
+        return ilqr.Cost(
+            reference,
+            weights,
+            self.control_weights,
+            stall=self.stall,
+            clock=self.clock,
+            path_table=self.path_table,
+        )
 
     def tracking_cost(self, states: NDArray[np.float64]) -> ilqr.Cost:
         """A cost of following ``states`` (positions, velocities, pitch and its rate), for the
         pass that turns a flight sampled at the knots into a rollout of the model."""
         dt = float(self.times_s[1] - self.times_s[0])
-        weights = np.tile(np.array(TRACKING_WEIGHTS) * dt, (states.shape[0], 1))
+        weights = np.zeros(states.shape)
+        weights[:, : pp.N_STATE] = np.array(TRACKING_WEIGHTS) * dt
         return ilqr.Cost(states.copy(), weights, self.control_weights, stall=self.stall)
 
 
@@ -169,27 +209,103 @@ def build_problem(
         if kind == window.name:
             inside |= (times >= seg_start) & (times <= seg_end)
     tolerance = np.where(inside[:, None], np.array(own), np.array(other))
-    return Problem(
-        window, times, start, end, reference, weights, control_weights, stall, bounds, guide, tolerance
+    height = settings.guide_height_m(window.forward) * np.sin(math.pi * f) ** 2
+    problem = Problem(
+        window,
+        times,
+        start,
+        end,
+        reference,
+        weights,
+        control_weights,
+        stall,
+        bounds,
+        guide,
+        tolerance,
+        height,
+    )
+    rate = settings.free_timing(window.forward)
+    return _with_free_timing(problem, path, rate, settings) if rate > 0.0 else problem
+
+
+TIMED_STATES = (pp.X, pp.Z, pp.X_DOT, pp.Z_DOT)  # measured against the path at the clock
+CLOCK_RAMP_S = 1.0  # the clock's rate goes from 0 to its bound in this long at least
+
+
+def _with_free_timing(
+    problem: Problem, path: LongitudinalPath, rate: float, settings: PlannerSettings
+) -> Problem:
+    """``problem`` with the path's clock as two more states and its rate's step as a third
+    control (:func:`~tailsitter.planning.pitch_plane.timed_knot`): the clock starts on time,
+    its rate within ``+-rate`` of real time, reaching it in at least
+    ``CLOCK_RAMP_S``; the position and velocity measured against the path at the clock
+    (``TIMED_STATES``, the velocity the path's own, not scaled by the clock's rate); the
+    window ends on time (``end_weight`` on the clock and on its rate); the rate's steps weighed
+    as the commands' are."""
+    times, dt = problem.times_s, settings.knot_s
+
+    def widen(a: NDArray[np.float64], *extra: NDArray[np.float64] | float) -> NDArray[np.float64]:
+        columns = [np.broadcast_to(np.asarray(e, dtype=np.float64), a.shape[:-1]) for e in extra]
+        return np.concatenate([a, np.stack(columns, axis=-1)], axis=-1)
+
+    reference = widen(problem.reference, times, 0.0)
+    weights = widen(problem.weights, 0.0, 0.0)
+    weights[-1, pp.CLOCK] = weights[-1, pp.CLOCK_RATE] = settings.end_weight
+    control_weights = widen(problem.control_weights, problem.control_weights[:, 0])
+    b = problem.bounds
+    bounds = ilqr.Bounds(
+        command_index=(*b.command_index, pp.CLOCK_RATE),
+        low=(*b.low, -rate),
+        high=(*b.high, rate),
+        step=(*b.step, rate * dt / CLOCK_RAMP_S),
+    )
+    # The path sampled past the window as far as the clock can run, on a grid of half a knot.
+    span = times[-1] - times[0]
+    first = max(times[0] - rate * span - dt, 0.0)
+    last = min(times[-1] + rate * span + dt, path.duration_s)
+    grid = np.linspace(first, last, round((last - first) / (0.5 * dt)) + 1)
+    sampled = path.sample_arrays(grid)
+    table = np.column_stack([grid, *(sampled[name] for name in ("x_m", "z_m", "x_dot_m_s", "z_dot_m_s"))])
+    return dataclasses.replace(
+        problem,
+        start=np.concatenate([problem.start, [times[0], 0.0]]),
+        end=np.concatenate([problem.end, [times[-1], 0.0]]),
+        reference=reference,
+        weights=weights,
+        control_weights=control_weights,
+        bounds=bounds,
+        clock=np.array((pp.CLOCK, *TIMED_STATES), dtype=np.int64),
+        path_table=table,
     )
 
 
+def with_clock(problem: Problem, states: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Knot states of the pitch plane given the problem's clock columns, on time (unchanged
+    when the timing is fixed)."""
+    if not problem.free_timing or states.shape[1] > pp.N_STATE:
+        return states
+    clock = np.column_stack([problem.times_s, np.zeros(problem.times_s.size)])
+    return np.concatenate([states, clock], axis=1)
+
+
 def guide_guess(problem: Problem) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """A starting guess along the guide: the path's motion with the pitch, thrust and elevator
-    blended from the first steady flight to the last; not a rollout (solve it with
-    ``feasible=False``)."""
+    """A starting guess along the guide: the path's motion (raised by the guide's height) with
+    the pitch, thrust and elevator blended from the first steady flight to the last; not a
+    rollout (solve it with ``feasible=False``)."""
     start, end = problem.start, problem.end
     span = end[pp.PITCH] - start[pp.PITCH]
     blend = (
         (problem.guide_pitch_rad - start[pp.PITCH]) / span if span != 0.0 else np.zeros_like(problem.times_s)
     )
     states = problem.reference.copy()
+    states[:, pp.Z] += problem.guide_height_m
+    states[:, pp.Z_DOT] += np.gradient(problem.guide_height_m, problem.times_s)
     states[:, pp.PITCH] = problem.guide_pitch_rad
     for i in (pp.THRUST, pp.ELEVATOR):
         states[:, i] = start[i] + (end[i] - start[i]) * blend
     states[:, pp.THRUST_CMD], states[:, pp.ELEVATOR_CMD] = states[:, pp.THRUST], states[:, pp.ELEVATOR]
     states[:, pp.PITCH_RATE] = np.gradient(states[:, pp.PITCH], problem.times_s)
     states[0] = start
-    controls = np.diff(states[:, [pp.THRUST_CMD, pp.ELEVATOR_CMD]], axis=0)
+    controls = np.diff(states[:, list(problem.bounds.command_index)], axis=0)
     step = np.array(problem.bounds.step)
     return states, np.clip(controls, -step, step)

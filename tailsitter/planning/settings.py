@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import Literal
 
 from tailsitter import schema
 
@@ -41,6 +42,16 @@ class BackTerms:
     back's plan stepped its elevator by 0.3 rad within 0.1 s and pulsed the thrust, and on
     fig7 it flew 3.39 / 2.96 m off the path; with 10, 2.23 / 2.03 m (docs/planning.md). The
     tip-over keeps 2.0: with 10 it finds another optimum, 15.8 m off.
+
+    The starting guess, ``guess``: ``"flight"``, today's policy (the dashes) flown on the
+    pitch-plane model, tracked and then optimised; or a guide, as a tip-over starts (the
+    pitch ramped from the cruise to the hover over the pull-up and the transition back, the
+    pitch pulled toward it in the first solves, ``guide_weights``), along the path at its
+    own height (``"flare"``), or with a bump of ``guess_height_m`` (m, a half sine over the
+    two segments) above it (``"zoom"``) or below it (``"descent"``) in every solve where the
+    guide still pulls. Each is a manoeuvre a pilot would fly; the study of which is best is
+    in docs/planning.md ("The best transition back"). ``free_timing_rate``: the planner's
+    key of that name, for the transitions back.
     """
 
     stall_alpha_deg: float = schema.spec(7.5, gt=0.0, lt=90.0)
@@ -48,6 +59,9 @@ class BackTerms:
     stall_speeds_m_s: tuple[float, float] = schema.spec((3.0, 5.0), ge=0.0)
     command_rate_weight: float = schema.spec(10.0, ge=0.0)
     segment_tolerance_m: tuple[float, float] = schema.spec((3.0, 5.0), gt=0.0)
+    guess: Literal["flight", "flare", "zoom", "descent"] = "flight"
+    guess_height_m: float = schema.spec(3.0, gt=0.0, le=50.0)
+    free_timing_rate: float = schema.spec(0.0, ge=0.0, le=0.9)
 
     def __post_init__(self) -> None:
         check_speed_pairs(self, "stall_speeds_m_s")
@@ -89,6 +103,16 @@ class PlannerSettings:
     m for a tip-over, 3.0 / 5.0 m for a transition back, 0.5 m for every other segment).
     ``guide_weights``: the starting guess's pitch guide, its weight per rad^2 in the first
     solves (a continuation down to zero).
+
+    Free timing, ``free_timing_rate`` (0: the timing fixed, the default): the position and
+    velocity are measured against the path not at the knot's time but at a clock of the
+    plan's own, which may run up to this fraction faster or slower than real time (0.3: at
+    0.7-1.3 times; a tip-over's, ``transition_back`` holds the transitions back's) and must
+    be back on time at the window's end
+    (:func:`~tailsitter.planning.problem._with_free_timing`). The errors the planner prints
+    and keeps its rounds by are then to the path at that clock; a flight's tracking figures
+    stay on the path's own timing. With a zoom's or a descent's guide the bump is not applied
+    at the knots the clock measures (those before the last).
     """
 
     lead_s: float = schema.spec(3.0, ge=0.0, le=60.0)
@@ -115,6 +139,7 @@ class PlannerSettings:
     segment_tolerance_m: tuple[float, float] = schema.spec((1.0, 0.5), gt=0.0)
     other_tolerance_m: tuple[float, float] = schema.spec((0.5, 0.5), gt=0.0)
     guide_weights: tuple[float, ...] = (2000.0, 200.0, 20.0, 2.0, 0.0)
+    free_timing_rate: float = schema.spec(0.0, ge=0.0, le=0.9)
     transition_back: BackTerms = BackTerms()
 
     def __post_init__(self) -> None:
@@ -137,6 +162,20 @@ class PlannerSettings:
         segment, and of the window's other knots."""
         own = self.segment_tolerance_m if forward else self.transition_back.segment_tolerance_m
         return own, self.other_tolerance_m
+
+    def guide_height_m(self, forward: bool) -> float:
+        """The guide's bump above the path, m: a transition back's zoom (+) or descent (-),
+        else zero."""
+        if forward:
+            return 0.0
+        terms = self.transition_back
+        sign = {"flight": 0.0, "flare": 0.0, "zoom": 1.0, "descent": -1.0}[terms.guess]
+        return sign * terms.guess_height_m
+
+    def free_timing(self, forward: bool) -> float:
+        """How much faster or slower than real time the plan's clock may run in a tip-over
+        (``forward``) or a transition back (0: the timing fixed)."""
+        return self.free_timing_rate if forward else self.transition_back.free_timing_rate
 
     def command_rate_terms(self, forward: bool) -> float:
         """The weight on the commands' rates of a tip-over (``forward``) or a transition back,
