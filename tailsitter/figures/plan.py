@@ -74,9 +74,11 @@ def plans_figure(
         if gap_m_s is not None:
             axes[6, c].axhspan(*gap_m_s, color=GAP, alpha=0.15)
         ex, ez = plan.predicted_errors_m()
+        # Free timing: the dashed path is where the plan's own clock is on it.
+        clock = "\nto the path at the plan's own clock" if plan.info.get("clock_offset_s") is not None else ""
         axes[0, c].set_title(
             f"{plan.window.name} ({plan.start_s:.0f}-{plan.end_s:.0f} s): "
-            f"worst |x| {ex:.2f} m, |z| {ez:.2f} m"
+            f"worst |x| {ex:.2f} m, |z| {ez:.2f} m{clock}"
         )
         axes[-1, c].set_xlabel("time (s)")
     handles: list[Artist] = [
