@@ -4,7 +4,8 @@
 (its ``transition`` segments, and each ``transition_back`` with the ``pull_up`` before it, as
 :func:`tailsitter.paths.figure8_windows` joins them), each widened by the settings' lead and
 trail. :func:`build_problem` turns one into the arrays of :mod:`tailsitter.planning.ilqr`: the
-path sampled at the knots (positions and velocities, fixed timing), the steady flight the
+path sampled at the knots (positions and velocities, fixed timing; with free timing also
+tabled for the plan's own clock, :func:`_with_free_timing`), the steady flight the
 window starts in (its first state) and ends in (the terminal target), the costs per knot, the
 commands' bounds, and the starting guess's pitch guide (the pitch ramped on the path's own
 smoothstep between the two steady flights over the transition itself).
@@ -280,8 +281,9 @@ def _with_free_timing(
 
 
 def with_clock(problem: Problem, states: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Knot states of the pitch plane given the problem's clock columns, on time (unchanged
-    when the timing is fixed)."""
+    """``states`` (the pitch plane's, at the knots) with the problem's clock appended on time:
+    each knot's own time and no excess rate; as given when the timing is fixed or the clock
+    is there already."""
     if not problem.free_timing or states.shape[1] > pp.N_STATE:
         return states
     clock = np.column_stack([problem.times_s, np.zeros(problem.times_s.size)])
