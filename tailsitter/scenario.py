@@ -86,9 +86,11 @@ The schema, table by table (every key optional unless marked required)::
     [controller.planner]           # how "planned" plans (tailsitter/planning/settings.py says each key)
     aileron_reserve = 0.1, knot_s = 0.05, position_weight = 20.0, ...
     segment_tolerance_m = [1.0, 0.5], other_tolerance_m = [0.5, 0.5]  # (x, z): the round kept
+    free_timing_rate = 0.0         # > 0: the path measured at the plan's own clock (tip-overs)
     [controller.planner.transition_back]  # the transitions back's own terms (BackTerms)
     stall_alpha_deg = 7.5, stall_weight = 1e6, stall_speeds_m_s = [3.0, 5.0], command_rate_weight = 10.0
-    segment_tolerance_m = [3.0, 5.0]
+    segment_tolerance_m = [3.0, 5.0], free_timing_rate = 0.0
+    guess = "flight"               # or "flare", "zoom", "descent" (a guide, guess_height_m = 3.0)
     [controller.tracker]           # the planned tracker (TrackerWeights, tailsitter/planning/plan.py)
     position = 20.0, velocity = 4.0, pitch = 40.0, pitch_rate = 1.0, thrust = 20.0, elevator = 10.0,
     smoothing_s = 0.25, alpha = 1e4, alpha_speeds_m_s = [4.0, 6.0]   # alpha: tip-overs only

@@ -104,7 +104,7 @@ def plan_path(
     the tip-overs, False: the transitions back)."""
     plans = []
     flown: tuple[NDArray[np.float64], float] | None = None
-    if settings.transition_back.guess != "flight":  # a guide, not a flight, starts the backs
+    if not settings.transition_back.starts_from_flight:  # nothing to fly, nothing to key on
         flight, guess = None, None
     windows = tuple(
         w for w in transition_windows(path, settings) if w.forward in directions and w.start_s < until_s

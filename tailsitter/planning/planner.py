@@ -80,16 +80,15 @@ def solve_transition(
     of the model), then optimised, with no guide."""
     model = model.with_knot(settings.knot_s, settings.substeps)
     problem = build_problem(model, path, window, settings)
-    warm = flight is not None and not window.forward and settings.transition_back.guess == "flight"
+    warm = flight is not None and not window.forward and settings.transition_back.starts_from_flight
     if warm:
         assert flight is not None
         step = problem.bounds.step[: pp.N_CONTROL]
         states, controls = knots_from_flight(flight[0], flight[1], problem.times_s, step)
         low, high = problem.bounds.low[1], problem.bounds.high[1]
         states[:, pp.ELEVATOR_CMD] = np.clip(states[:, pp.ELEVATOR_CMD], low, high)
-        if problem.free_timing:  # the flight on time: the clock's rate steps none
-            states = with_clock(problem, states)
-            controls = np.column_stack([controls, np.zeros(controls.shape[0])])
+        if problem.free_timing:
+            states, controls = with_clock(problem, states, controls)
         states[0] = problem.start
     else:
         states, controls = guide_guess(problem)

@@ -280,14 +280,14 @@ def _with_free_timing(
     )
 
 
-def with_clock(problem: Problem, states: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``states`` (the pitch plane's, at the knots) with the problem's clock appended on time:
-    each knot's own time and no excess rate; as given when the timing is fixed or the clock
-    is there already."""
-    if not problem.free_timing or states.shape[1] > pp.N_STATE:
-        return states
+def with_clock(
+    problem: Problem, states: NDArray[np.float64], controls: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Knot states and steps of the pitch plane (a flight on time) with free timing's clock
+    appended: each knot's own time, no excess rate, no step of it."""
     clock = np.column_stack([problem.times_s, np.zeros(problem.times_s.size)])
-    return np.concatenate([states, clock], axis=1)
+    steps = np.zeros((controls.shape[0], 1))
+    return np.concatenate([states, clock], axis=1), np.concatenate([controls, steps], axis=1)
 
 
 def guide_guess(problem: Problem) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -66,6 +66,11 @@ class BackTerms:
     def __post_init__(self) -> None:
         check_speed_pairs(self, "stall_speeds_m_s")
 
+    @property
+    def starts_from_flight(self) -> bool:
+        """The transitions back start from today's policy flown on the model (not a guide)."""
+        return self.guess == "flight"
+
 
 @dataclasses.dataclass(frozen=True)
 class PlannerSettings:
